@@ -1,0 +1,1 @@
+"""motorvpp agents: the inspection-cell simulator, the scanner, the environment and the planners."""

@@ -1,0 +1,1 @@
+"""The next-view HTTP service for the cell controller (see issue: vppservice)."""
