@@ -1,0 +1,44 @@
+"""Structured-light scanner simulation and surface coverage (ray-traced with Embree).
+
+Meshes are in metres, in the object frame; `T_object_camera` is the camera's optical frame
+(z forward, x right, y down) in the object frame.
+"""
+
+from agents.scanner.acquire import Scan, acquire
+from agents.scanner.camera import DEFAULT_CAMERA, CameraModel
+from agents.scanner.cloud import accumulate, fixed_size, voxel_downsample
+from agents.scanner.coverage import Coverage
+from agents.scanner.errors import (
+    CameraConfigError,
+    EmbreeMissingError,
+    EmptyCloudError,
+    ScannerError,
+)
+from agents.scanner.raycast import Hits, RayScene, embree_available, require_embree
+from agents.scanner.views import SectorView, T_turntable_camera, look_at, rot_z, sector_views
+from agents.scanner.visibility import visible
+
+__all__ = [
+    "DEFAULT_CAMERA",
+    "CameraConfigError",
+    "CameraModel",
+    "Coverage",
+    "EmbreeMissingError",
+    "EmptyCloudError",
+    "Hits",
+    "RayScene",
+    "Scan",
+    "ScannerError",
+    "SectorView",
+    "T_turntable_camera",
+    "accumulate",
+    "acquire",
+    "embree_available",
+    "fixed_size",
+    "look_at",
+    "require_embree",
+    "rot_z",
+    "sector_views",
+    "visible",
+    "voxel_downsample",
+]

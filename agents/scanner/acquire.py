@@ -1,0 +1,93 @@
+"""One simulated acquisition: cast the binned pixel grid and keep what the scanner measures."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+import trimesh
+
+from agents.scanner.camera import CameraModel
+from agents.scanner.raycast import RayScene
+from agents.scanner.visibility import camera_and_projector_origins, visible
+
+
+class Scan(NamedTuple):
+    """The points one acquisition measured.
+
+    Attributes:
+        points: (N, 3) measured points in the object frame [m] (with depth noise if requested).
+        normals: (N, 3) unit outward normals of the hit faces, object frame.
+        face_ids: (N,) indices of the hit object faces.
+    """
+
+    points: np.ndarray
+    normals: np.ndarray
+    face_ids: np.ndarray
+
+
+def acquire(
+    scene_or_mesh: RayScene | trimesh.Trimesh,
+    T_object_camera: np.ndarray,
+    camera: CameraModel | None = None,
+    rng: np.random.Generator | None = None,
+) -> Scan:
+    """Simulate one structured-light acquisition.
+
+    Each binned pixel casts one ray; a first hit on the object is kept when it passes the rules
+    of `agents.scanner.visibility` (range, incidence, projector line of sight). With an `rng`,
+    Gaussian noise of `camera.depth_noise_sigma_m` moves each point along its ray.
+
+    Args:
+        scene_or_mesh: a prebuilt `RayScene` (reuse it: the BVH is built once) or a mesh [m].
+        T_object_camera: 4x4 camera pose in the object frame [m].
+        camera: the camera model; the default model when None.
+        rng: random generator for the depth noise; None for noise-free points.
+
+    Returns:
+        The scan.
+    """
+    scene = scene_or_mesh if isinstance(scene_or_mesh, RayScene) else RayScene(scene_or_mesh)
+    camera = CameraModel.load() if camera is None else camera
+    T = np.asarray(T_object_camera, dtype=float)
+    p_cam_o, _ = camera_and_projector_origins(T, camera)
+
+    rays_camera = _rays_towards_object(scene, camera, T)
+    d_object = rays_camera @ T[:3, :3].T
+    hits = scene.first_hits(p_cam_o, d_object)
+    on = np.flatnonzero(hits.on_object)
+    d_object = d_object[on]
+    points = p_cam_o + hits.t_m[on, None] * d_object
+    face_ids = hits.face_ids[on]
+    normals = scene.face_normals[face_ids]
+
+    keep = visible(scene, camera, T, points, normals, check_camera_line_of_sight=False)
+    points, normals, face_ids = points[keep], normals[keep], face_ids[keep]
+    if rng is not None and camera.depth_noise_sigma_m > 0:
+        points = (
+            points
+            + rng.normal(0.0, camera.depth_noise_sigma_m, len(points))[:, None] * (d_object[keep])
+        )
+    return Scan(points=points, normals=normals, face_ids=face_ids)
+
+
+def _rays_towards_object(scene: RayScene, camera: CameraModel, T: np.ndarray) -> np.ndarray:
+    """The pixel rays (camera frame, (N, 3)) inside the image of the object's bounding box.
+
+    Rays outside the projected box cannot hit the object; skipping them saves most of the
+    casting when the part fills a fraction of the image.
+    """
+    rays = camera.pixel_rays
+    corners = trimesh.bounds.corners(scene.mesh.bounds)
+    c_camera = (corners - T[:3, 3]) @ T[:3, :3]
+    if np.any(c_camera[:, 2] <= 1e-6):
+        return rays.reshape(-1, 3)
+    u, v = camera.project(c_camera)
+    b = camera.binning
+    rows, cols = camera.grid_shape
+    # Binned pixel j covers sensor columns [b*j - 0.5, b*(j+1) - 0.5).
+    c0 = int(np.clip(np.floor((u.min() + 0.5) / b), 0, cols))
+    c1 = int(np.clip(np.floor((u.max() + 0.5) / b) + 1, 0, cols))
+    r0 = int(np.clip(np.floor((v.min() + 0.5) / b), 0, rows))
+    r1 = int(np.clip(np.floor((v.max() + 0.5) / b) + 1, 0, rows))
+    return rays[r0:r1, c0:c1].reshape(-1, 3)

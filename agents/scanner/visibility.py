@@ -1,0 +1,85 @@
+"""The one set of visibility rules, shared by acquisition and coverage.
+
+A surface point with outward normal n is measured from a camera pose when all hold:
+
+1. frustum: it projects onto the (binned) sensor and lies in front of the camera;
+2. range: its depth (optical z) is within the working distance [min, max];
+3. incidence: the angle between n and the direction to the camera, and the angle between n and
+   the direction to the projector, are both at most the incidence limit (this also rejects
+   back faces);
+4. line of sight: nothing (object or occluder) lies between the point and the camera, nor
+   between the point and the projector.
+
+The projector is assumed to light the whole camera frustum (its own field of view is not
+modelled).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from agents.scanner.camera import CameraModel
+from agents.scanner.raycast import RayScene
+
+# Slack before a target point in line-of-sight tests: the point's own face is not an obstacle.
+LOS_TOLERANCE_M = 1e-4
+
+
+def camera_and_projector_origins(
+    T_object_camera: np.ndarray, camera: CameraModel
+) -> tuple[np.ndarray, np.ndarray]:
+    """Camera and projector optical centres in the object frame [m], each (3,)."""
+    T = np.asarray(T_object_camera, dtype=float)
+    p_object_projector = T[:3, :3] @ camera.p_camera_projector + T[:3, 3]
+    return T[:3, 3].copy(), p_object_projector
+
+
+def visible(
+    scene: RayScene,
+    camera: CameraModel,
+    T_object_camera: np.ndarray,
+    p_object: np.ndarray,
+    n_object: np.ndarray,
+    check_camera_line_of_sight: bool = True,
+) -> np.ndarray:
+    """Which surface points the scanner measures from one camera pose.
+
+    Args:
+        scene: the ray scene of the object (and its occluders).
+        camera: the camera model.
+        T_object_camera: 4x4 camera pose in the object frame [m].
+        p_object: (N, 3) surface points in the object frame [m].
+        n_object: (N, 3) unit outward normals at those points.
+        check_camera_line_of_sight: False when the points are already first hits of camera
+            rays (acquisition), which makes the camera test redundant.
+
+    Returns:
+        (N,) bool mask of measured points.
+    """
+    T = np.asarray(T_object_camera, dtype=float)
+    p_cam_o, p_proj_o = camera_and_projector_origins(T, camera)
+    p_camera = (p_object - p_cam_o) @ T[:3, :3]
+    z = p_camera[:, 2]
+    mask = (z >= camera.min_distance_m) & (z <= camera.max_distance_m)
+    idx = np.flatnonzero(mask)
+    u, v = camera.project(p_camera[idx])
+    idx = idx[camera.in_image(u, v)]
+
+    cos_limit = np.cos(np.radians(camera.incidence_limit_deg))
+    p, n = p_object[idx], n_object[idx]
+    keep = (_cos_to(p_cam_o, p, n) >= cos_limit) & (_cos_to(p_proj_o, p, n) >= cos_limit)
+    idx, p = idx[keep], p[keep]
+
+    keep = scene.unobstructed(p_proj_o, p, LOS_TOLERANCE_M)
+    if check_camera_line_of_sight:
+        sub = np.flatnonzero(keep)
+        keep[sub] = scene.unobstructed(p_cam_o, p[sub], LOS_TOLERANCE_M)
+    out = np.zeros(len(p_object), dtype=bool)
+    out[idx[keep]] = True
+    return out
+
+
+def _cos_to(origin: np.ndarray, p: np.ndarray, n: np.ndarray) -> np.ndarray:
+    """Cosine between each normal and the direction from its point to `origin`."""
+    to_origin = origin - p
+    return np.einsum("ij,ij->i", to_origin, n) / np.linalg.norm(to_origin, axis=1)
