@@ -41,7 +41,7 @@ def test_fixed_size_is_deterministic_for_a_seed():
 def test_fixed_size_evens_out_density_with_the_voxel_step():
     rng = np.random.default_rng(0)
     dense = rng.uniform(0.0, 0.01, (10000, 3))  # one 1 cm cube, very dense
-    sparse = rng.uniform(0.0, 0.1, (1000, 3)) + [0.2, 0.0, 0.0]  # a 10 cm cube, sparse
+    sparse = rng.uniform(0.0, 0.1, (1000, 3)) + np.array([0.2, 0.0, 0.0])  # a 10 cm cube, sparse
     out = fixed_size(np.concatenate([dense, sparse]), 256, rng, voxel_m=0.005)
     assert np.mean(out[:, 0] < 0.1) < 0.05
 
