@@ -1,0 +1,80 @@
+"""Best reachable coverage: the union of a dense set of views over the view sector."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import NamedTuple
+
+import numpy as np
+
+from agents.scanner.coverage import Coverage
+from agents.scanner.views import SectorView, sector_views
+
+
+@dataclasses.dataclass(frozen=True)
+class SectorGrid:
+    """A dense grid over the view sector and the turntable (the environment's action space).
+
+    Attributes:
+        phi_deg: (first, last, count) of the azimuths in the turntable xy plane from +x [deg].
+        theta_deg: (first, last, count) of the polar angles from +z [deg].
+        r_m: camera distances from the look-at point [m].
+        table_steps: number of turntable angles, evenly spaced over 0..360 deg.
+    """
+
+    phi_deg: tuple[float, float, int] = (45.0, 135.5, 8)
+    theta_deg: tuple[float, float, int] = (22.5, 67.5, 5)
+    r_m: tuple[float, ...] = (0.5, 0.7)
+    table_steps: int = 24
+
+    def views(
+        self, T_turntable_object0: np.ndarray, p_turntable_target: np.ndarray
+    ) -> list[SectorView]:
+        """All grid views as object-frame camera poses."""
+        return sector_views(
+            np.linspace(*self.phi_deg),
+            np.linspace(*self.theta_deg),
+            np.asarray(self.r_m),
+            np.arange(self.table_steps) * 360.0 / self.table_steps,
+            T_turntable_object0,
+            p_turntable_target,
+        )
+
+
+class ReachableCoverage(NamedTuple):
+    """What a dense set of views can cover.
+
+    Attributes:
+        percent: coverage of the union of all views [% of the whole surface].
+        n_views: number of views.
+        greedy_percent: coverage after each greedily chosen view (set cover), best first [%].
+    """
+
+    percent: float
+    n_views: int
+    greedy_percent: list[float]
+
+
+def best_reachable_coverage(
+    coverage: Coverage,
+    views: list[SectorView],
+    greedy_steps: int = 0,
+) -> ReachableCoverage:
+    """Coverage of the union of `views`, and optionally a greedy set-cover curve over them.
+
+    Args:
+        coverage: the coverage model (its covered state is left untouched).
+        views: candidate views.
+        greedy_steps: how many greedy picks to report (0 for none).
+
+    Returns:
+        The reachable coverage.
+    """
+    masks = np.stack([coverage.visible_mask(v.T_object_camera) for v in views])
+    union = masks.any(axis=0)
+    greedy, covered = [], np.zeros(coverage.n_samples, dtype=bool)
+    for _ in range(min(greedy_steps, len(views))):
+        gains = np.count_nonzero(masks & ~covered, axis=1)
+        covered |= masks[int(np.argmax(gains))]
+        greedy.append(100.0 * covered.mean())
+    return ReachableCoverage(100.0 * float(union.mean()), len(views), greedy)
