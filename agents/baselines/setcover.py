@@ -1,0 +1,106 @@
+"""Greedy set cover over sampled reachable views: the analytic, model-based reference.
+
+Analytic view planners know the part's model: they discretise candidate sensor poses, score what
+each would capture, and pick greedily by marginal gain (the classic approximation of the set
+covering problem). This planner does exactly that through the environment's oracle
+(``InspectEnv.visible_mask``), so its views obey the same reachability and visibility rules as
+every other planner; its mean scan count is the reference a learned agent is held against.
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from agents.env.actions import View
+
+if TYPE_CHECKING:
+    from agents.env import InspectEnv
+
+__all__ = ["SetCoverGrid", "SetCoverPlanner"]
+
+
+@dataclass(frozen=True)
+class SetCoverGrid:
+    """The candidate views: a grid over the action ranges.
+
+    Attributes:
+        n_phi, n_theta, n_r, n_turntable: grid points per dimension (ends included for phi, theta,
+            r; the turntable grid spans 360 deg without repeating 0).
+    """
+
+    n_phi: int = 5
+    n_theta: int = 3
+    n_r: int = 2
+    n_turntable: int = 12
+
+    def views(self, env: InspectEnv) -> list[View]:
+        ranges = env.ranges
+        phis = np.linspace(*ranges.phi_deg, self.n_phi)
+        thetas = np.linspace(*ranges.theta_deg, self.n_theta)
+        r_lo, r_hi = ranges.r_m
+        # the near half of the working range: far views see more but coarser, near ones reach less
+        rs = np.linspace(r_lo + 0.1 * (r_hi - r_lo), r_lo + 0.5 * (r_hi - r_lo), self.n_r)
+        tables = np.arange(self.n_turntable) * 360.0 / self.n_turntable
+        return [View(*map(float, v)) for v in itertools.product(phis, thetas, rs, tables)]
+
+
+class SetCoverPlanner:
+    """Greedy marginal-gain selection until the goal coverage or the step budget.
+
+    Args:
+        grid: the candidate views.
+
+    Attributes:
+        last_plan_time_s: compute time of the last episode's plan [s] (candidate scoring included).
+        last_candidates: (reachable, total) candidate counts of the last plan.
+    """
+
+    name = "setcover"
+
+    def __init__(self, grid: SetCoverGrid | None = None) -> None:
+        self.grid = grid or SetCoverGrid()
+        self._actions: list[np.ndarray] = []
+        self.last_plan_time_s = 0.0
+        self.last_candidates = (0, 0)
+
+    def begin_episode(self, env: InspectEnv, seed: int) -> None:
+        t0 = time.perf_counter()
+        views, masks = [], []
+        candidates = self.grid.views(env)
+        for view in candidates:
+            mask = env.visible_mask(view)
+            if mask is not None and mask.any():
+                views.append(view)
+                masks.append(mask)
+        self.last_candidates = (len(views), len(candidates))
+        self._actions = [
+            env.mapper.to_action(views[i], env.ranges)
+            for i in _greedy_cover(masks, env.assets.coverage.covered, env)
+        ]
+        self.last_plan_time_s = time.perf_counter() - t0
+
+    def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray | None:
+        return self._actions.pop(0) if self._actions else None
+
+
+def _greedy_cover(masks: list[np.ndarray], covered: np.ndarray, env: InspectEnv) -> list[int]:
+    """Indices of views picked by marginal gain (samples are equal-area, so counts are areas)."""
+    if not masks:
+        return []
+    stack = np.stack(masks)
+    covered = covered.copy()
+    goal = env.config.goal_pct / 100.0 * covered.size
+    picked: list[int] = []
+    while len(picked) < env.config.max_steps and covered.sum() < goal:
+        gains = (stack & ~covered).sum(axis=1)
+        best = int(np.argmax(gains))
+        if gains[best] == 0:
+            break
+        picked.append(best)
+        covered |= stack[best]
+    return picked

@@ -1,0 +1,343 @@
+"""The view-planning Markov decision process: choose the next reachable scan of a starter motor."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, ClassVar, NamedTuple
+
+import gymnasium as gym
+import numpy as np
+import trimesh
+
+from agents.cell import Cell
+from agents.env.actions import MAPPERS, View, ViewRanges
+from agents.env.motors import MotorSet
+from agents.env.observation import OBS_CLIP, encode_cloud
+from agents.env.rewards import REWARDS, RewardInput
+from agents.scanner import CameraModel, Coverage, RayScene, acquire
+
+__all__ = ["EnvConfig", "InspectEnv"]
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Arguments of :class:`InspectEnv` (see its docstring)."""
+
+    motors: str | None = None
+    split: str = "train"
+    action_type: str = "3t1r"
+    reward: str = "dense"
+    n_points: int = 512
+    max_steps: int = 10
+    goal_pct: float = 90.0
+    plan_paths: bool = False
+    scanner: str = "zivid2plus_m60"
+    binning: int = 8
+    n_samples: int = 20_000
+    depth_noise: bool = True
+    cell_yaml: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.action_type not in MAPPERS:
+            raise ValueError(f"action_type {self.action_type!r} must be one of {sorted(MAPPERS)}")
+        if self.reward not in REWARDS:
+            raise ValueError(f"reward {self.reward!r} must be one of {sorted(REWARDS)}")
+        for name, low in (("n_points", 1), ("max_steps", 1), ("binning", 1), ("n_samples", 100)):
+            if int(getattr(self, name)) < low:
+                raise ValueError(f"{name} = {getattr(self, name)} must be >= {low}")
+        if not 0.0 < self.goal_pct <= 100.0:
+            raise ValueError(f"goal_pct = {self.goal_pct} must be in (0, 100]")
+
+
+class _Move(NamedTuple):
+    """Whether the cell could take a view, and why not."""
+
+    ok: bool
+    reason: str
+
+
+class _MotorAssets:
+    """Per-motor caches: the BVH for ray casting, the coverage samples, the collision body."""
+
+    def __init__(
+        self, mesh: trimesh.Trimesh, cell: Cell, camera: CameraModel, cfg: EnvConfig, seed: int
+    ) -> None:
+        cell.set_object(mesh=mesh)
+        self.body = cell.object_body
+        occluders = cell.fixture_mesh_object()
+        self.mesh = mesh
+        self.scene = RayScene(mesh, occluders=occluders)
+        self.coverage = Coverage(
+            mesh, n_samples=cfg.n_samples, seed=seed, camera=camera, scene=self.scene
+        )
+        lo, hi = mesh.bounds
+        self.p_object_centre = np.array([0.0, 0.0, 0.5 * (lo[2] + hi[2])])
+
+
+class InspectEnv(gym.Env):
+    """Scan a starter motor on a rotary table with a UR10e-mounted structured-light camera.
+
+    Registered as ``motorvpp/Inspect-v0`` (import ``agents.env`` first). Each episode clamps one
+    motor of the data set on the turntable; every step picks a camera view, which the cell turns
+    into a configuration (closed-form IK + collision check, optionally an OMPL path), and the
+    simulated scanner acquires it. The goal is ``goal_pct`` surface coverage in few scans.
+
+    ## Action space: Box(-1, 1, (k,), float32), mapped linearly onto the ranges
+
+    | variant | index | meaning                               | range            |
+    |---------|-------|---------------------------------------|------------------|
+    | 3t1r    | 0     | phi, azimuth from turntable +x        | 45 .. 135.5 deg  |
+    |         | 1     | theta, polar angle from turntable +z  | 22.5 .. 67.5 deg |
+    |         | 2     | r, distance to the look-at point      | scanner's working distance [m] |
+    |         | 3     | turntable angle                       | 0 .. 360 deg     |
+    | 3t3r    | 0-2   | phi, theta, r as above                |                  |
+    |         | 3, 4  | alpha, beta: camera x / y corrections | -10 .. 10 deg    |
+    |         | 5     | turntable angle                       | 0 .. 360 deg     |
+
+    phi = 90 deg faces the robot. The camera looks at the part's centre, roll fixed (gamma = 0).
+
+    ## Observation: Box(-2, 2, (n_points, 3), float32)
+    The cumulative point cloud of the episode in the object frame, relative to the part's centre,
+    divided by 0.2 m, downsampled to ``n_points`` rows (see ``agents.env.observation``). Before the
+    first scan it is all zeros.
+
+    ## Reward (``reward=``)
+    - ``dense``: R = delta Psi / (100 - Psi_prev) after each step (0 for an unreachable pick).
+    - ``sparse``: 0 during the episode; at its end Psi / n_scans if Psi >= goal, else -1.
+
+    ## Episode end
+    Terminated when coverage Psi >= ``goal_pct``; truncated after ``max_steps`` steps.
+    An unreachable pick (no IK solution, collision, no path) takes no scan but counts as a step.
+
+    ## Info
+    ``coverage`` [%], ``new_coverage`` [%], ``scans``, ``steps``, ``reachable``, ``reason``,
+    ``q`` (joint configuration after the step), ``turntable_deg``, ``path_length_rad``,
+    ``path_duration_s``, ``step_time_s``, ``motor_id``, ``unreachable``
+    (unreachable picks so far).
+
+    ## Arguments (``EnvConfig``)
+    ``motors`` (motorgen directory; None: a default set generated once into a cache), ``split``
+    ("train" | "heldout" | "all"), ``action_type`` ("3t1r" | "3t3r"), ``reward`` ("dense" |
+    "sparse"), ``n_points``, ``max_steps`` (10), ``goal_pct`` (90), ``plan_paths`` (plan every move
+    with OMPL; off for fast training, on in evaluation), ``scanner`` (camera model name),
+    ``binning`` (pixel binning of the simulated camera), ``n_samples`` (coverage samples per part),
+    ``depth_noise``, ``cell_yaml`` (another cell layout).
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
+
+    def __init__(self, **kwargs: Any) -> None:
+        self.config = EnvConfig(**kwargs)
+        cfg = self.config
+        self.mapper = MAPPERS[cfg.action_type]
+        self.reward_fn = REWARDS[cfg.reward]
+        self.cell = Cell.from_yaml(cfg.cell_yaml) if cfg.cell_yaml else Cell.default()
+        self.camera = CameraModel.load(cfg.scanner).replace(binning=cfg.binning)
+        self.ranges = ViewRanges(r_m=(self.camera.min_distance_m, self.camera.max_distance_m))
+        self.motors = MotorSet(Path(cfg.motors) if cfg.motors else _default_motor_dir(), cfg.split)
+        self.action_space = gym.spaces.Box(-1.0, 1.0, (self.mapper.dim,), dtype=np.float32)
+        self.observation_space = gym.spaces.Box(
+            -OBS_CLIP, OBS_CLIP, (cfg.n_points, 3), dtype=np.float32
+        )
+        self._assets: dict[int, _MotorAssets] = {}
+        self._motor_index = -1
+        self._clear_episode()
+
+    # --- gymnasium API -------------------------------------------------------------------------
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Start an episode on a motor of the split (``options["motor_index"]`` picks one)."""
+        super().reset(seed=seed)
+        options = options or {}
+        index = options.get("motor_index")
+        if index is None:
+            index = int(self.np_random.integers(len(self.motors)))
+        if not 0 <= int(index) < len(self.motors):
+            raise ValueError(f"motor_index {index} must be in [0, {len(self.motors)})")
+        self._select_motor(int(index))
+        self._clear_episode()
+        self.assets.coverage.reset()
+        return self._observation(), self._info(reachable=True, reason="reset", new_pct=0.0)
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        if self._motor_index < 0:
+            raise RuntimeError("call reset() before step()")
+        t0 = time.perf_counter()
+        view = self.mapper.to_view(action, self.ranges)
+        psi_prev = self.assets.coverage.percent
+        moved = self._move_to(view)
+        new_pct = 0.0
+        if moved.ok:
+            new_pct = self._scan(view)
+        else:
+            self.unreachable += 1
+        self.steps += 1
+        psi = self.assets.coverage.percent
+        terminated = psi >= self.config.goal_pct
+        truncated = not terminated and self.steps >= self.config.max_steps
+        reward = self.reward_fn(
+            RewardInput(psi_prev, psi, self.scans, terminated or truncated, self.config.goal_pct)
+        )
+        self.last_step_time_s = time.perf_counter() - t0
+        info = self._info(moved.ok, moved.reason, new_pct)
+        return self._observation(), float(reward), terminated, truncated, info
+
+    # --- the parts of a step -------------------------------------------------------------------
+
+    def T_base_camera(self, view: View) -> np.ndarray:
+        """The camera pose a view asks for, in the robot base frame."""
+        return self.cell.T_base_turntable @ view.T_turntable_camera(self._p_turntable_lookat())
+
+    def T_object_camera(self, view: View) -> np.ndarray:
+        """The camera pose a view asks for, in the object frame at the view's table angle."""
+        T_base_object = self.cell.T_base_object(view.turntable_deg)
+        return np.linalg.solve(T_base_object, self.T_base_camera(view))
+
+    def visible_mask(self, view: View) -> np.ndarray | None:
+        """Coverage samples a view would capture if the cell can reach it, else None (an oracle).
+
+        Does not change the episode; the set-cover baseline scores candidate views with it.
+        """
+        reach = self.cell.reach(self.T_base_camera(view), view.turntable_deg, self.q)
+        if not reach.ok:
+            return None
+        return self.assets.coverage.visible_mask(self.T_object_camera(view))
+
+    def _move_to(self, view: View) -> _Move:
+        reach = self.cell.reach(self.T_base_camera(view), view.turntable_deg, self.q)
+        if not reach.ok:
+            return _Move(False, reach.reason)
+        if not self.cell.is_valid(self.q, view.turntable_deg):
+            return _Move(False, "table_turn_blocked")
+        length, duration = 0.0, 0.0
+        if self.config.plan_paths:
+            plan = self.cell.plan(self.q, reach.q, view.turntable_deg)
+            if not plan.ok:
+                return _Move(False, f"no_path: {plan.reason}")
+            length, duration = float(plan.length_rad), float(plan.duration_s)
+        else:
+            length = float(np.abs(np.asarray(reach.q) - self.q).sum())
+        self.q = np.asarray(reach.q, dtype=np.float64)
+        self.turntable_deg = float(view.turntable_deg)
+        self.path_length_rad += length
+        self.path_duration_s += duration
+        return _Move(True, "ok")
+
+    def _scan(self, view: View) -> float:
+        T_object_camera = self.T_object_camera(view)
+        noise_rng = self.np_random if self.config.depth_noise else None
+        scan = acquire(self.assets.scene, T_object_camera, camera=self.camera, rng=noise_rng)
+        if len(scan.points):
+            self._clouds.append(np.asarray(scan.points, dtype=np.float32))
+        self.scans += 1
+        return float(self.assets.coverage.update(T_object_camera))
+
+    # --- state ---------------------------------------------------------------------------------
+
+    @property
+    def assets(self) -> _MotorAssets:
+        return self._assets[self._motor_index]
+
+    @property
+    def motor_id(self) -> str:
+        return self.motors.entries[self._motor_index].motor_id
+
+    def cloud(self) -> np.ndarray:
+        """The episode's cumulative captured cloud in the object frame [m]."""
+        if not self._clouds:
+            return np.zeros((0, 3), dtype=np.float32)
+        if len(self._clouds) > 1:
+            self._clouds = [np.concatenate(self._clouds)]
+        return self._clouds[0]
+
+    def _select_motor(self, index: int) -> None:
+        if index not in self._assets:
+            entry = self.motors.entries[index]
+            self._assets[index] = _MotorAssets(
+                self.motors.mesh(index), self.cell, self.camera, self.config, seed=entry.seed
+            )
+        self._motor_index = index
+        self.cell.set_object(body=self.assets.body)
+
+    def _clear_episode(self) -> None:
+        self.q = np.asarray(self.cell.q_home, dtype=np.float64)
+        self.turntable_deg = 0.0
+        self.steps = 0
+        self.scans = 0
+        self.unreachable = 0
+        self.path_length_rad = 0.0
+        self.path_duration_s = 0.0
+        self.last_step_time_s = 0.0
+        self._clouds: list[np.ndarray] = []
+
+    def _p_turntable_lookat(self) -> np.ndarray:
+        T_turntable_object0 = np.linalg.solve(
+            self.cell.T_base_turntable, self.cell.T_base_object(0)
+        )
+        return (T_turntable_object0 @ np.append(self.assets.p_object_centre, 1.0))[:3]
+
+    def _observation(self) -> np.ndarray:
+        return encode_cloud(
+            self.cloud(), self.assets.p_object_centre, self.config.n_points, self.np_random
+        )
+
+    def _info(self, reachable: bool, reason: str, new_pct: float) -> dict[str, Any]:
+        return {
+            "coverage": float(self.assets.coverage.percent),
+            "new_coverage": float(new_pct),
+            "scans": self.scans,
+            "steps": self.steps,
+            "reachable": bool(reachable),
+            "reason": reason,
+            "unreachable": self.unreachable,
+            "q": self.q.copy(),
+            "turntable_deg": self.turntable_deg,
+            "path_length_rad": self.path_length_rad,
+            "path_duration_s": self.path_duration_s,
+            "step_time_s": self.last_step_time_s,
+            "motor_id": self.motor_id,
+        }
+
+    # --- pickling: rebuild the native models, carry the episode over ----------------------------
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {
+            "config": self.config,
+            "motor_index": self._motor_index,
+            "episode": {
+                k: getattr(self, k)
+                for k in (
+                    "q",
+                    "turntable_deg",
+                    "steps",
+                    "scans",
+                    "unreachable",
+                    "path_length_rad",
+                    "path_duration_s",
+                    "last_step_time_s",
+                )
+            },
+            "clouds": self._clouds,
+            "covered": None if self._motor_index < 0 else self.assets.coverage.covered.copy(),
+            "np_random": self._np_random,
+        }
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__init__(**state["config"].__dict__)
+        self._np_random = state["np_random"]
+        if state["motor_index"] >= 0:
+            self._select_motor(state["motor_index"])
+            self.assets.coverage.covered[:] = state["covered"]
+        for key, value in state["episode"].items():
+            setattr(self, key, value)
+        self._clouds = list(state["clouds"])
+
+
+def _default_motor_dir() -> Path:
+    from agents.env.default_motors import default_motor_dir
+
+    return default_motor_dir()

@@ -1,0 +1,45 @@
+"""The agent's state: the cumulative point cloud, downsampled to a fixed size and normalised.
+
+Frame and normalisation: points are expressed in the OBJECT frame (the part's own frame, which
+turns with the table), relative to the look-at centre of the part, divided by ``OBS_SCALE_M`` and
+clipped to +-``OBS_CLIP``. The object frame makes the state independent of the table angle at which
+a point was captured, and matches what the service receives from a cell controller
+(``frame="object"``). The scale is fixed, not per cloud, so the agent sees the part's true size.
+
+Empty state: before the first successful scan (at reset, or after only unreachable picks) the
+observation is all zeros: every slot at the look-at centre. A real cloud never collapses to a single
+point, so the agent can tell "nothing seen yet"; with fewer captured points than slots, points are
+drawn with replacement (duplicates do not change a max-pooled point feature).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from agents.scanner import fixed_size
+
+__all__ = ["OBS_CLIP", "OBS_SCALE_M", "encode_cloud"]
+
+OBS_SCALE_M = 0.2  # half the length of a large starter motor [m]
+OBS_CLIP = 2.0
+
+
+def encode_cloud(
+    points_object: np.ndarray, p_object_centre: np.ndarray, n_points: int, rng: np.random.Generator
+) -> np.ndarray:
+    """Fixed-size, normalised observation from a cumulative cloud.
+
+    Args:
+        points_object: (M, 3) captured points in the object frame [m]; M may be 0.
+        p_object_centre: the look-at centre of the part in the object frame [m].
+        n_points: number of rows of the observation.
+        rng: the sampler's random generator (the environment's, for determinism).
+
+    Returns:
+        (n_points, 3) float32 array in [-OBS_CLIP, OBS_CLIP].
+    """
+    if len(points_object) == 0:
+        return np.zeros((n_points, 3), dtype=np.float32)
+    sampled = fixed_size(points_object, n_points, rng)
+    normalised = (sampled - p_object_centre) / OBS_SCALE_M
+    return np.clip(normalised, -OBS_CLIP, OBS_CLIP).astype(np.float32)

@@ -1,0 +1,270 @@
+"""Evaluate view planners on held-out motors: the results table of the project, and its plot.
+
+``vpp-eval --agent heuristic --agent setcover --motors out/ --split heldout --episodes 20``
+prints a Markdown table and writes ``<out>/eval.json``, ``<out>/eval.md`` and
+``<out>/coverage_vs_scans.png``. Evaluation always plans joint paths (OMPL), whatever training did.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from tqdm import tqdm
+
+from agents.baselines import HeuristicPlanner, Planner, RandomPlanner, SetCoverPlanner
+from agents.env.rewards import RewardInput
+
+__all__ = ["EpisodeRecord", "evaluate", "main", "make_planner", "summarise"]
+
+PLANNERS: dict[str, Callable[[], Planner]] = {
+    "random": RandomPlanner,
+    "heuristic": HeuristicPlanner,
+    "setcover": SetCoverPlanner,
+}
+
+
+@dataclass
+class EpisodeRecord:
+    """What one evaluation episode produced.
+
+    Attributes:
+        coverage_per_step: coverage after each step [%] (index 0: before any step).
+    """
+
+    agent: str
+    motor_id: str
+    seed: int
+    coverage: float = 0.0
+    reward: float = 0.0
+    scans: int = 0
+    steps: int = 0
+    success: bool = False
+    unreachable: int = 0
+    decision_time_s: list[float] = field(default_factory=list)
+    path_length_rad: float = 0.0
+    path_duration_s: float = 0.0
+    coverage_per_step: list[float] = field(default_factory=list)
+
+
+def make_planner(name: str) -> Planner:
+    """A planner by name: a baseline, or a trained policy's ``.zip`` path."""
+    if name in PLANNERS:
+        return PLANNERS[name]()
+    if name.endswith(".zip"):
+        from agents.policies import PolicyPlanner
+
+        return PolicyPlanner.load(name)
+    raise ValueError(f"unknown agent {name!r}: use one of {sorted(PLANNERS)} or a policy .zip")
+
+
+def run_episode(env: Any, planner: Planner, seed: int, motor_index: int) -> EpisodeRecord:
+    """Play one episode; the planner's own compute (begin_episode + act) is its decision time.
+
+    The set-up time of ``begin_episode`` (set cover scores all its candidates there) is charged to
+    the first decision.
+    """
+    obs, info = env.reset(seed=seed, options={"motor_index": motor_index})
+    unwrapped = env.unwrapped
+    record = EpisodeRecord(planner.name, info["motor_id"], seed, coverage_per_step=[0.0])
+    t0 = time.perf_counter()
+    planner.begin_episode(unwrapped, seed)
+    done = False
+    while not done:
+        action = planner.act(obs, info)
+        if action is None:  # the planner has no further view: the episode ends here
+            record.reward += unwrapped.reward_fn(
+                RewardInput(
+                    info["coverage"],
+                    info["coverage"],
+                    info["scans"],
+                    True,
+                    unwrapped.config.goal_pct,
+                )
+            )
+            break
+        record.decision_time_s.append(time.perf_counter() - t0)
+        obs, reward, terminated, truncated, info = env.step(action)
+        t0 = time.perf_counter()
+        record.reward += reward
+        record.coverage_per_step.append(info["coverage"])
+        done = terminated or truncated
+    record.coverage = info["coverage"]
+    record.scans, record.steps = info["scans"], info["steps"]
+    record.unreachable = info["unreachable"]
+    record.success = record.coverage >= unwrapped.config.goal_pct
+    record.path_length_rad, record.path_duration_s = (
+        info["path_length_rad"],
+        info["path_duration_s"],
+    )
+    return record
+
+
+def evaluate(
+    agents: Sequence[str], env_kwargs: dict[str, Any], episodes: int, seed: int = 0
+) -> list[EpisodeRecord]:
+    """Run each agent for ``episodes`` episodes; episode i uses held-out motor i mod n_motors."""
+    from agents.env import make_env
+
+    records = []
+    for name in agents:
+        planner = make_planner(name)
+        # a policy fixes the observation and action it was trained with
+        policy_kwargs = planner.env_kwargs() if hasattr(planner, "env_kwargs") else {}
+        env = make_env(**{**env_kwargs, **policy_kwargs, "plan_paths": True})
+        n_motors = len(env.unwrapped.motors)
+        for i in tqdm(range(episodes), desc=f"eval {planner.name}", unit="ep"):
+            records.append(run_episode(env, planner, seed + i, i % n_motors))
+        env.close()
+    return records
+
+
+def _mean_std(values: Sequence[float]) -> str:
+    a = np.asarray(values, dtype=np.float64)
+    return f"{a.mean():.2f} ± {a.std():.2f}"
+
+
+def summarise(records: Sequence[EpisodeRecord]) -> list[dict[str, Any]]:
+    """One row per agent: mean and std of each metric over its episodes."""
+    rows = []
+    for agent in dict.fromkeys(r.agent for r in records):
+        rs = [r for r in records if r.agent == agent]
+        decision_ms = [1e3 * float(np.mean(r.decision_time_s or [0.0])) for r in rs]
+        rows.append(
+            {
+                "agent": agent,
+                "episodes": len(rs),
+                "coverage_pct": _mean_std([r.coverage for r in rs]),
+                "reward": _mean_std([r.reward for r in rs]),
+                "scans": _mean_std([r.scans for r in rs]),
+                "success_pct": f"{100.0 * np.mean([r.success for r in rs]):.1f}",
+                "unreachable_per_ep": _mean_std([r.unreachable for r in rs]),
+                "decision_ms": _mean_std(decision_ms),
+                "path_length_rad": _mean_std([r.path_length_rad for r in rs]),
+                "path_duration_s": _mean_std([r.path_duration_s for r in rs]),
+            }
+        )
+    return rows
+
+
+def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
+    header = list(rows[0])
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(str(row[k]) for k in header) + " |" for row in rows]
+    return "\n".join(lines) + "\n"
+
+
+def plot_coverage(records: Sequence[EpisodeRecord], path: Path, goal_pct: float) -> None:
+    """Mean coverage after each step, one curve per agent (ended episodes keep their last value)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=120)
+    for agent in dict.fromkeys(r.agent for r in records):
+        curves = [r.coverage_per_step for r in records if r.agent == agent]
+        length = max(len(c) for c in curves)
+        padded = np.array([c + [c[-1]] * (length - len(c)) for c in curves])
+        mean, std = padded.mean(axis=0), padded.std(axis=0)
+        steps = np.arange(length)
+        ax.plot(steps, mean, marker="o", label=agent)
+        ax.fill_between(steps, mean - std, mean + std, alpha=0.15)
+    ax.axhline(goal_pct, color="grey", linestyle="--", linewidth=1, label=f"goal {goal_pct:.0f} %")
+    ax.set(xlabel="step (scan attempt)", ylabel="coverage Ψ [%]", ylim=(0, 100))
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right")
+    fig.tight_layout()
+    _atomic_write(path, lambda tmp: fig.savefig(tmp, format="png"))
+    plt.close(fig)
+
+
+def _atomic_write(path: Path, write: Callable[[str], None]) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def _write_text(path: Path, text: str) -> None:
+    _atomic_write(path, lambda tmp: Path(tmp).write_text(text))
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="vpp-eval", description=__doc__.splitlines()[0])
+    p.add_argument(
+        "--agent",
+        action="append",
+        required=True,
+        help="random | heuristic | setcover | path/to/policy.zip (repeatable)",
+    )
+    p.add_argument(
+        "--motors", type=Path, default=None, help="motorgen directory (default: built-in set)"
+    )
+    p.add_argument("--split", default="heldout", choices=["train", "heldout", "all"])
+    p.add_argument("--episodes", type=int, default=20)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--action", default="3t1r", choices=["3t1r", "3t3r"])
+    p.add_argument("--reward", default="dense", choices=["dense", "sparse"])
+    p.add_argument("--out", type=Path, default=Path("runs/eval"))
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if args.episodes < 1:
+        parser.error(f"--episodes {args.episodes} must be >= 1")
+    if args.motors is not None and not (args.motors / "manifest.jsonl").is_file():
+        parser.error(
+            f"--motors {args.motors}: no manifest.jsonl (run `motorgen --n 100 {args.motors}`)"
+        )
+    for name in args.agent:
+        if name not in PLANNERS and not (name.endswith(".zip") and Path(name).is_file()):
+            parser.error(
+                f"--agent {name!r}: not one of {sorted(PLANNERS)} nor an existing policy .zip"
+            )
+    env_kwargs = {
+        "motors": str(args.motors) if args.motors else None,
+        "split": args.split,
+        "action_type": args.action,
+        "reward": args.reward,
+    }
+    records = evaluate(args.agent, env_kwargs, args.episodes, args.seed)
+    rows = summarise(records)
+    table = markdown_table(rows)
+    command = "vpp-eval " + " ".join(sys.argv[1:] if argv is None else argv)
+    _write_text(
+        args.out / "eval.json",
+        json.dumps(
+            {
+                "command": command,
+                "env": env_kwargs,
+                "summary": rows,
+                "episodes": [asdict(r) for r in records],
+            },
+            indent=1,
+        ),
+    )
+    _write_text(args.out / "eval.md", f"`{command}`\n\n{table}")
+    plot_coverage(records, args.out / "coverage_vs_scans.png", goal_pct=90.0)
+    print(table)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

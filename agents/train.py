@@ -1,0 +1,315 @@
+"""Train a view-planning agent (SAC or PPO with the PCN encoder) on motorgen motors.
+
+``vpp-train --algo sac --action 3t1r --reward dense --steps 30000 --motors out/ --out runs/sac``
+writes into ``runs/sac/``: ``config.json`` (everything needed to reproduce the run),
+``tb/`` (TensorBoard), ``progress.csv``, ``checkpoints/latest.zip`` (+ the replay buffer for SAC;
+``--resume`` continues from it), ``best.zip`` (best held-out evaluation), ``final.zip`` and
+``curves.png``. Each ``.zip`` gets its ``.json`` config beside it, which ``load_policy`` needs.
+
+The defaults are sized for 2 CPU cores and no GPU: a small PCN (two shared MLP stages), 256 points,
+small batches and a replay buffer that fits in memory.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import sys
+import tempfile
+import time
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import torch
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList, EvalCallback
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.logger import configure
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+from agents.env import ENV_ID
+from agents.policies.load import ALGORITHMS
+from agents.policies.pcn import PCNExtractor
+
+__all__ = ["TrainConfig", "main", "train"]
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """One training run, as written to ``config.json``.
+
+    Attributes:
+        algo: "sac" or "ppo".
+        steps: environment steps in total (all parallel environments together).
+        seed: seed of the networks, the environments and the evaluation.
+        n_envs: parallel environments (subprocesses when > 1).
+        env: arguments of the environment (``InspectEnv``), training side.
+        stage1, stage2: PCN widths.
+        net_arch: widths of the actor/critic heads after the encoder.
+        hyper: algorithm hyperparameters passed to the SB3 constructor.
+        eval_every: environment steps between held-out evaluations.
+        eval_episodes: episodes per held-out evaluation.
+        checkpoint_every: environment steps between checkpoints.
+        threads: torch threads.
+    """
+
+    algo: str = "sac"
+    steps: int = 30_000
+    seed: int = 0
+    n_envs: int = 2
+    env: dict[str, Any] = field(default_factory=dict)
+    stage1: tuple[int, ...] = (32, 64)
+    stage2: tuple[int, ...] = (128, 128)
+    net_arch: tuple[int, ...] = (128, 128)
+    hyper: dict[str, Any] = field(default_factory=dict)
+    eval_every: int = 2_000
+    eval_episodes: int = 10
+    checkpoint_every: int = 2_000
+    threads: int = 2
+
+
+DEFAULT_HYPER: dict[str, dict[str, Any]] = {
+    # episodes last <= 10 steps: a short horizon (gamma 0.9) is all the credit assignment needed
+    "sac": {
+        "learning_rate": 5e-4,
+        "buffer_size": 30_000,  # 256 x 3 float32 observations: ~6 KB a transition, ~200 MB
+        "batch_size": 64,
+        "learning_starts": 500,
+        "train_freq": 1,
+        "gradient_steps": 1,
+        "gamma": 0.9,
+        "tau": 0.01,
+        "ent_coef": "auto",
+    },
+    "ppo": {
+        "learning_rate": 3e-4,
+        "n_steps": 256,
+        "batch_size": 64,
+        "n_epochs": 5,
+        "gamma": 0.9,
+        "gae_lambda": 0.95,
+        "ent_coef": 0.0,
+    },
+}
+
+DEFAULT_ENV: dict[str, Any] = {
+    "action_type": "3t1r",
+    "reward": "dense",
+    "n_points": 256,
+    "plan_paths": False,
+    "binning": 8,
+}
+
+
+class _EpisodeMetrics(BaseCallback):
+    """Logs coverage, scans and success of finished training episodes (SB3 logs only r and l)."""
+
+    def _on_step(self) -> bool:
+        for info, done in zip(self.locals["infos"], self.locals["dones"], strict=True):
+            if done:
+                self.logger.record_mean("rollout/ep_coverage", info["coverage"])
+                self.logger.record_mean("rollout/ep_scans", info["scans"])
+                self.logger.record_mean("rollout/ep_unreachable", info["unreachable"])
+                self.logger.record_mean("rollout/ep_success", float(info["coverage"] >= 90.0))
+        return True
+
+
+class _Checkpoint(BaseCallback):
+    """Every ``every`` steps: ``latest.zip`` (+ replay buffer) written atomically, for --resume."""
+
+    def __init__(self, run_dir: Path, every: int, config: TrainConfig) -> None:
+        super().__init__()
+        self.run_dir, self.every, self.config = run_dir, every, config
+        self._last = 0
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps - self._last >= self.every:
+            self._last = self.num_timesteps
+            save_checkpoint(self.model, self.run_dir, self.config)
+        return True
+
+
+def _atomic_save(save: Any, path: Path) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix)
+    os.close(fd)
+    try:
+        save(tmp)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def write_policy(model: Any, path: Path, config: TrainConfig, extra: dict[str, Any]) -> None:
+    """``path`` (.zip) and its ``.json`` config, both atomically."""
+    _atomic_save(model.save, path)
+    text = json.dumps({**asdict(config), **extra}, indent=1, default=str)
+    _atomic_save(lambda tmp: Path(tmp).write_text(text), path.with_suffix(".json"))
+
+
+def save_checkpoint(model: Any, run_dir: Path, config: TrainConfig) -> None:
+    ckpt = run_dir / "checkpoints"
+    write_policy(model, ckpt / "latest.zip", config, {"num_timesteps": model.num_timesteps})
+    if hasattr(model, "save_replay_buffer"):
+        _atomic_save(model.save_replay_buffer, ckpt / "replay_buffer.pkl")
+
+
+def _make_envs(config: TrainConfig, split: str, n_envs: int, seed: int) -> Any:
+    vec_cls = SubprocVecEnv if n_envs > 1 else DummyVecEnv
+    kwargs = {**config.env, "split": split}
+    return make_vec_env(
+        ENV_ID,
+        n_envs=n_envs,
+        seed=seed,
+        vec_env_cls=vec_cls,
+        env_kwargs=kwargs,
+        monitor_kwargs={"info_keywords": ("coverage", "scans")},
+    )
+
+
+def _build_model(config: TrainConfig, env: Any, run_dir: Path) -> Any:
+    policy_kwargs = {
+        "features_extractor_class": PCNExtractor,
+        "features_extractor_kwargs": {"stage1": config.stage1, "stage2": config.stage2},
+        "net_arch": list(config.net_arch),
+        "share_features_extractor": True,
+    }
+    return ALGORITHMS[config.algo](
+        "MlpPolicy",
+        env,
+        policy_kwargs=policy_kwargs,
+        seed=config.seed,
+        device="cpu",
+        verbose=0,
+        **config.hyper,
+    )
+
+
+def train(config: TrainConfig, run_dir: Path, resume: bool = False) -> Path:
+    """Train, evaluate on held-out motors periodically, checkpoint; return the final policy path."""
+    torch.set_num_threads(config.threads)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    config_text = json.dumps(asdict(config), indent=1, default=str)
+    _atomic_save(lambda tmp: Path(tmp).write_text(config_text), run_dir / "config.json")
+    env = _make_envs(config, "train", config.n_envs, config.seed)
+    eval_env = _make_envs(config, "heldout", 1, config.seed + 10_000)
+    latest = run_dir / "checkpoints" / "latest.zip"
+    if resume and latest.is_file():
+        model = ALGORITHMS[config.algo].load(latest, env=env, device="cpu")
+        buffer = latest.parent / "replay_buffer.pkl"
+        if hasattr(model, "load_replay_buffer") and buffer.is_file():
+            model.load_replay_buffer(buffer)
+    else:
+        model = _build_model(config, env, run_dir)
+    model.set_logger(configure(str(run_dir), ["csv", "tensorboard"]))
+    eval_cb = EvalCallback(
+        eval_env,
+        n_eval_episodes=config.eval_episodes,
+        eval_freq=max(config.eval_every // config.n_envs, 1),
+        deterministic=True,
+        verbose=0,
+        best_model_save_path=str(run_dir / "best_tmp"),
+    )
+    callbacks = CallbackList(
+        [_EpisodeMetrics(), eval_cb, _Checkpoint(run_dir, config.checkpoint_every, config)]
+    )
+    remaining = max(config.steps - model.num_timesteps, 0)
+    t0 = time.perf_counter()
+    model.learn(remaining, callback=callbacks, progress_bar=True, reset_num_timesteps=not resume)
+    wall_s = time.perf_counter() - t0
+    save_checkpoint(model, run_dir, config)
+    extra = {"num_timesteps": model.num_timesteps, "wall_s_last_leg": wall_s}
+    final = run_dir / "final.zip"
+    write_policy(model, final, config, extra)
+    best_tmp = run_dir / "best_tmp" / "best_model.zip"
+    if best_tmp.is_file():
+        best = ALGORITHMS[config.algo].load(best_tmp, device="cpu")
+        write_policy(best, run_dir / "best.zip", config, {**extra, "best_of_eval": True})
+        shutil.rmtree(best_tmp.parent)
+    env.close()
+    eval_env.close()
+    from agents.training_curves import plot_training_curves
+
+    plot_training_curves(run_dir / "progress.csv", run_dir / "curves.png")
+    return final
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="vpp-train", description=__doc__.splitlines()[0])
+    p.add_argument("--algo", choices=sorted(ALGORITHMS), default="sac")
+    p.add_argument("--action", choices=["3t1r", "3t3r"], default="3t1r")
+    p.add_argument("--reward", choices=["dense", "sparse"], default="dense")
+    p.add_argument("--steps", type=int, default=TrainConfig.steps)
+    p.add_argument(
+        "--motors", type=Path, default=None, help="motorgen directory (default: built-in)"
+    )
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--n-envs", type=int, default=TrainConfig.n_envs)
+    p.add_argument("--n-points", type=int, default=DEFAULT_ENV["n_points"])
+    p.add_argument("--out", type=Path, required=True, help="run directory, e.g. runs/sac_dense")
+    p.add_argument(
+        "--resume", action="store_true", help="continue from <out>/checkpoints/latest.zip"
+    )
+    p.add_argument("--eval-every", type=int, default=TrainConfig.eval_every)
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override an algorithm hyperparameter, e.g. --set batch_size=128",
+    )
+    return p
+
+
+def _parse_hyper(parser: argparse.ArgumentParser, algo: str, pairs: Sequence[str]) -> dict:
+    hyper = dict(DEFAULT_HYPER[algo])
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        if not sep or key not in hyper:
+            parser.error(f"--set {pair!r}: KEY must be one of {sorted(hyper)}")
+        hyper[key] = type(hyper[key])(value) if not isinstance(hyper[key], str) else value
+    return hyper
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = _parser()
+    args = parser.parse_args(argv)
+    for name in ("steps", "n_envs", "n_points", "eval_every"):
+        if getattr(args, name) < 1:
+            parser.error(f"--{name.replace('_', '-')} {getattr(args, name)} must be >= 1")
+    if args.motors is not None and not (args.motors / "manifest.jsonl").is_file():
+        parser.error(f"--motors {args.motors}: no manifest.jsonl (run motorgen first)")
+    if args.resume and not (args.out / "config.json").is_file():
+        parser.error(f"--resume: {args.out}/config.json not found")
+    env = {
+        **DEFAULT_ENV,
+        "action_type": args.action,
+        "reward": args.reward,
+        "n_points": args.n_points,
+        "motors": str(args.motors) if args.motors else None,
+    }
+    config = TrainConfig(
+        algo=args.algo,
+        steps=args.steps,
+        seed=args.seed,
+        n_envs=args.n_envs,
+        env=env,
+        hyper=_parse_hyper(parser, args.algo, args.set),
+        eval_every=args.eval_every,
+        checkpoint_every=args.eval_every,
+    )
+    if args.resume:
+        saved = json.loads((args.out / "config.json").read_text())
+        config = replace(config, **{k: saved[k] for k in ("algo", "env", "hyper", "seed")})
+        config = replace(config, steps=args.steps)
+    final = train(config, args.out, resume=args.resume)
+    print(f"vpp-train: wrote {final} ({' '.join(sys.argv[1:] if argv is None else argv)})")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
