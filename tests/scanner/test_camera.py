@@ -34,11 +34,13 @@ def test_binning_divides_the_grid_and_the_central_ray_looks_along_z():
     assert centre[2] > 0.9999
 
 
-def test_corner_rays_span_the_field_of_view():
-    camera = CameraModel.load().replace(binning=1)
+def test_corner_rays_pass_through_the_corner_binned_pixel_centres():
+    camera = CameraModel.load().replace(binning=4)
     corner = camera.pixel_rays[0, 0]
-    half_h = np.degrees(np.arctan(-corner[0] / corner[2]))
-    assert half_h == pytest.approx(camera.fov_deg[0] / 2, abs=0.05)
+    centre_px = (4 - 1) / 2  # the first binned pixel spans sensor pixels 0..3
+    assert -corner[0] / corner[2] == pytest.approx((camera.cx_px - centre_px) / camera.fx_px)
+    assert -corner[1] / corner[2] == pytest.approx((camera.cy_px - centre_px) / camera.fy_px)
+    assert 2 * np.degrees(np.arctan(-corner[0] / corner[2])) == pytest.approx(52.5, abs=0.2)
 
 
 @pytest.mark.parametrize(
