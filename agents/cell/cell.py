@@ -1,0 +1,297 @@
+"""The `Cell` facade: kinematics, IK, collision, planning and timing of the inspection station."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+import pinocchio as pin
+import trimesh
+
+from agents.cell.collision import CollisionChecker, build_collision, fixture_mesh_turntable
+from agents.cell.config import DEFAULT_YAML, CellConfig, load_config
+from agents.cell.errors import CellInputError
+from agents.cell.ik import expand_periodic, ik_closed_form, nearest_periodic
+from agents.cell.model import build_kinematics
+from agents.cell.object_body import ObjectBody
+from agents.cell.planner import JointPlanner, densify
+from agents.cell.timing import stop_and_go, time_optimal
+from agents.cell.transforms import rot_z
+
+
+class ReachResult(NamedTuple):
+    """Outcome of `Cell.reach`.
+
+    Attributes:
+        ok: a collision-free IK solution inside the limits exists.
+        q: (6,) the chosen solution [rad] (nearest to q_current), or None.
+        reason: "" when ok, else "out_of_reach", "joint_limits" or "collision".
+        n_solutions: closed-form solutions found (0..8).
+        n_free: of those, collision-free and inside the limits.
+    """
+
+    ok: bool
+    q: np.ndarray | None
+    reason: str
+    n_solutions: int
+    n_free: int
+
+
+class PlanResult(NamedTuple):
+    """Outcome of `Cell.plan`.
+
+    Attributes:
+        ok: a collision-free, timed path was found and re-checked.
+        t: (N,) sample times [s], from 0.
+        q: (N, 6) joint positions [rad]; q[0] = q_start, q[-1] = q_goal.
+        reason: "" when ok, else "start_invalid", "goal_invalid" or "no_path".
+        duration_s: t[-1] [s].
+        length_rad: Euclidean joint-space length of the geometric path [rad].
+        method: "straight", "rrtconnect", or "" on failure.
+        planning_time_s: wall time spent in plan() [s].
+    """
+
+    ok: bool
+    t: np.ndarray
+    q: np.ndarray
+    reason: str
+    duration_s: float
+    length_rad: float
+    method: str
+    planning_time_s: float
+
+
+def _as_q(q: np.ndarray, name: str) -> np.ndarray:
+    arr = np.asarray(q, dtype=float)
+    if arr.shape != (6,) or not np.isfinite(arr).all():
+        raise CellInputError(f"{name} must be 6 finite joint angles [rad], got {q!r}")
+    return arr
+
+
+def _as_pose(T: np.ndarray, name: str) -> np.ndarray:
+    arr = np.asarray(T, dtype=float)
+    if arr.shape != (4, 4) or not np.isfinite(arr).all():
+        raise CellInputError(f"{name} must be a finite 4x4 transform, got shape {arr.shape}")
+    return arr
+
+
+class Cell:
+    """The UR10e inspection cell with its turntable, clamp, scanner and (optionally) object.
+
+    Frames: `base` (UR DH base, on the table top), `flange` (tool0), `camera` (optical: z along
+    the view, x right, y down), `turntable` (centre of the top face, fixed), `object` (rotates
+    with the table angle: T_base_object(deg) = T_base_turntable @ Rz(deg) @ T_turntable_object0).
+    Pickles by rebuilding from its config and object body.
+    """
+
+    def __init__(self, config: CellConfig, body: ObjectBody | None = None) -> None:
+        """Build the models once; mutable per-instance data lives in the checker and planner."""
+        self.config = config
+        self._kin = build_kinematics(config)
+        self._data = self._kin.model.createData()
+        self._q7 = np.zeros(self._kin.model.nq)
+        self.lower = self._kin.lower
+        self.upper = self._kin.upper
+        self.velocity_limits = self._kin.velocity
+        self.acceleration_limits = np.deg2rad(config.robot.acceleration_deg_s2)
+        self.q_home = np.deg2rad(config.robot.home_deg)
+        self.T_base_turntable = self._kin.T_base_turntable
+        self.T_flange_camera = self._kin.T_flange_camera
+        self._T_camera_flange = np.linalg.inv(self._kin.T_flange_camera)
+        self._angle_rad = 0.0
+        self._planner = JointPlanner(self.lower, self.upper, self._free_at_angle, config.planner)
+        self.set_body(body)
+
+    @classmethod
+    def default(cls) -> Cell:
+        """The station of assets/cell/default.yaml, with an empty clamp."""
+        return cls(load_config(DEFAULT_YAML))
+
+    @classmethod
+    def from_yaml(cls, path: str | Path) -> Cell:
+        """The station described by a cell YAML, with an empty clamp."""
+        return cls(load_config(path))
+
+    def __reduce__(self) -> tuple:
+        return (Cell, (self.config, self.object_body))
+
+    # -- object ---------------------------------------------------------------------------
+
+    def set_object(
+        self, mesh: trimesh.Trimesh | None = None, points: np.ndarray | None = None
+    ) -> None:
+        """Clamp an object: from a mesh (exact BVH) or an observed cloud (inflated hull).
+
+        Args:
+            mesh: the object's mesh in the OBJECT frame [m].
+            points: (N, 3) observed points in the OBJECT frame [m]; the body is their convex hull
+                extended down to z = 0 and inflated by collision.cloud_margin.
+                Give neither to empty the clamp; giving both is an error.
+        """
+        if mesh is not None and points is not None:
+            raise CellInputError("set_object: give mesh or points, not both")
+        if mesh is not None:
+            self.set_body(ObjectBody.from_mesh(mesh))
+        elif points is not None:
+            self.set_body(ObjectBody.from_points(points, self.config.collision.cloud_margin))
+        else:
+            self.set_body(None)
+
+    def set_body(self, body: ObjectBody | None) -> None:
+        """Clamp an already built object body (None empties the clamp); jaws follow its width."""
+        self.object_body = body
+        self._collision = build_collision(self._kin, self.config, body)
+        self._checker = CollisionChecker(self._kin, self._collision)
+
+    def fixture_mesh_object(self) -> trimesh.Trimesh:
+        """Turntable top, clamp plate and jaws in the OBJECT frame [m] (they rotate with it)."""
+        mesh = fixture_mesh_turntable(self.config, self.object_body)
+        mesh.apply_transform(np.linalg.inv(self._kin.T_turntable_object0))
+        return mesh
+
+    def T_base_object(self, turntable_deg: float) -> np.ndarray:
+        """4x4 pose of the object frame at table angle turntable_deg [deg]."""
+        return self.T_base_turntable @ rot_z(turntable_deg) @ self._kin.T_turntable_object0
+
+    # -- kinematics -----------------------------------------------------------------------
+
+    def fk(self, q: np.ndarray) -> np.ndarray:
+        """4x4 T_base_camera (optical frame) at arm configuration q [rad]."""
+        return self._frame(q, self._kin.camera_frame)
+
+    def fk_flange(self, q: np.ndarray) -> np.ndarray:
+        """4x4 T_base_flange (tool0) at arm configuration q [rad]."""
+        return self._frame(q, self._kin.flange_frame)
+
+    def _frame(self, q: np.ndarray, frame: int) -> np.ndarray:
+        self._q7[:6] = q
+        pin.forwardKinematics(self._kin.model, self._data, self._q7)
+        return pin.updateFramePlacement(self._kin.model, self._data, frame).homogeneous
+
+    def ik(self, T_base_camera: np.ndarray) -> list[np.ndarray]:
+        """Every joint solution [rad] placing the camera at T_base_camera, including all 2 pi
+        equivalents inside the joint limits (collisions not considered)."""
+        T = _as_pose(T_base_camera, "T_base_camera")
+        q = ik_closed_form(T @ self._T_camera_flange)
+        return list(expand_periodic(q, self.lower, self.upper))
+
+    # -- collision ------------------------------------------------------------------------
+
+    def _free_at_angle(self, q: np.ndarray) -> bool:
+        return not self._checker.collides(q, self._angle_rad)
+
+    def is_valid(self, q: np.ndarray, turntable_deg: float) -> bool:
+        """True if q [rad] is inside the limits and collision-free at table angle [deg]."""
+        q = _as_q(q, "q")
+        if np.any(q < self.lower) or np.any(q > self.upper):
+            return False
+        return not self._checker.collides(q, np.deg2rad(turntable_deg))
+
+    def colliding_pairs(self, q: np.ndarray, turntable_deg: float) -> list[tuple[str, str]]:
+        """Names of the body groups in collision at q [rad], table angle [deg]."""
+        return self._checker.colliding_groups(_as_q(q, "q"), np.deg2rad(turntable_deg))
+
+    def check_path(self, q_path: np.ndarray, turntable_deg: float) -> bool:
+        """Dense re-check of a joint path: limits, and collision at most 1 deg per joint apart.
+
+        Args:
+            q_path: (N, 6) joint positions [rad], checked along the straight segments between.
+            turntable_deg: table angle during the motion [deg].
+        """
+        path = np.asarray(q_path, dtype=float)
+        if path.ndim != 2 or path.shape[1] != 6 or len(path) == 0:
+            raise CellInputError(f"q_path must be an (N >= 1, 6) array, got shape {path.shape}")
+        if np.any(path < self.lower) or np.any(path > self.upper):
+            return False
+        angle = np.deg2rad(turntable_deg)
+        step = np.deg2rad(self.config.planner.check_step_deg)
+        return not any(self._checker.collides(q, angle) for q in densify(path, step))
+
+    def reach(
+        self, T_base_camera: np.ndarray, turntable_deg: float, q_current: np.ndarray
+    ) -> ReachResult:
+        """The collision-free IK solution nearest to q_current (joint-space distance).
+
+        Args:
+            T_base_camera: 4x4 wanted optical-frame pose [m].
+            turntable_deg: table angle [deg].
+            q_current: (6,) current configuration [rad].
+        """
+        T = _as_pose(T_base_camera, "T_base_camera")
+        q_ref = _as_q(q_current, "q_current")
+        sols = ik_closed_form(T @ self._T_camera_flange)
+        if len(sols) == 0:
+            return ReachResult(False, None, "out_of_reach", 0, 0)
+        near = nearest_periodic(sols, q_ref, self.lower, self.upper)
+        inside = ~np.isnan(near).any(axis=1)
+        if not inside.any():
+            return ReachResult(False, None, "joint_limits", len(sols), 0)
+        near = near[inside]
+        order = np.argsort(np.abs(near - q_ref).sum(axis=1))
+        angle = np.deg2rad(turntable_deg)
+        free = [k for k in order if not self._checker.collides(near[k], angle)]
+        if not free:
+            return ReachResult(False, None, "collision", len(sols), 0)
+        return ReachResult(True, near[free[0]].copy(), "", len(sols), len(free))
+
+    # -- planning -------------------------------------------------------------------------
+
+    def plan(self, q_start: np.ndarray, q_goal: np.ndarray, turntable_deg: float) -> PlanResult:
+        """Collision-free, timed joint path from q_start to q_goal at a fixed table angle.
+
+        A straight joint line is tried first; otherwise RRTConnect with shortcutting. Every
+        geometric path and the sampled trajectory pass the dense re-check before return.
+
+        Args:
+            q_start: (6,) start [rad].
+            q_goal: (6,) goal [rad].
+            turntable_deg: table angle during the motion [deg].
+        """
+        t0 = time.perf_counter()
+        q_start, q_goal = _as_q(q_start, "q_start"), _as_q(q_goal, "q_goal")
+        for name, q in (("start_invalid", q_start), ("goal_invalid", q_goal)):
+            if not self.is_valid(q, turntable_deg):
+                return self._failure(name, t0)
+        if np.array_equal(q_start, q_goal):
+            return PlanResult(
+                True,
+                np.zeros(1),
+                q_start[None].copy(),
+                "",
+                0.0,
+                0.0,
+                "straight",
+                time.perf_counter() - t0,
+            )
+        self._angle_rad = float(np.deg2rad(turntable_deg))
+        geo = self._planner.plan(q_start, q_goal)
+        if not geo.ok:
+            return self._failure(geo.reason, t0)
+        traj = self._timed(geo.waypoints, turntable_deg)
+        length = float(np.linalg.norm(np.diff(geo.waypoints, axis=0), axis=1).sum())
+        return PlanResult(
+            True,
+            traj.t,
+            traj.q,
+            "",
+            float(traj.t[-1]),
+            length,
+            geo.method,
+            time.perf_counter() - t0,
+        )
+
+    def _timed(self, waypoints: np.ndarray, turntable_deg: float):
+        v, a, dt = self.velocity_limits, self.acceleration_limits, self.config.planner.sample_dt_s
+        if len(waypoints) > 2:
+            traj = time_optimal(waypoints, v, a, dt)
+            if self.check_path(traj.q, turntable_deg):
+                return traj
+        return stop_and_go(waypoints, v, a, dt)
+
+    @staticmethod
+    def _failure(reason: str, t0: float) -> PlanResult:
+        return PlanResult(
+            False, np.empty(0), np.empty((0, 6)), reason, 0.0, 0.0, "", time.perf_counter() - t0
+        )

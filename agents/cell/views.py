@@ -1,0 +1,29 @@
+"""Camera poses on the view sphere around the turntable (the environment's action geometry)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from agents.cell.transforms import look_at
+
+LOOKAT_HEIGHT_M = 0.1  # look-at point above the turntable top: the centre of a starter motor
+
+
+def T_turntable_view(
+    phi_deg: float, theta_deg: float, r_m: float, lookat_height_m: float = LOOKAT_HEIGHT_M
+) -> np.ndarray:
+    """Optical-frame pose on the sphere of radius r_m around the look-at point, looking at it.
+
+    Args:
+        phi_deg: azimuth in the turntable xy plane from +x [deg]; 90 is the robot's side.
+        theta_deg: polar angle from the turntable +z [deg].
+        r_m: distance from the look-at point [m].
+        lookat_height_m: height of the look-at point above the turntable top [m].
+
+    Returns:
+        4x4 T_turntable_camera (z toward the look-at point, image x horizontal).
+    """
+    phi, theta = np.deg2rad(phi_deg), np.deg2rad(theta_deg)
+    p_target = np.array([0.0, 0.0, lookat_height_m])
+    direction = np.array([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)])
+    return look_at(p_target + r_m * direction, p_target, np.array([0.0, 0.0, 1.0]))
