@@ -1,0 +1,95 @@
+import json
+import os
+
+import numpy as np
+import pytest
+import trimesh
+
+from motorgen.cli import generate
+from motorgen.export import MANIFEST, atomic_write, read_manifest
+from motorgen.params import MotorParams
+from motorgen.sampling import motor_seed
+from motorgen.spec import COMPONENTS, PARAMETER_NAMES
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("run")
+    generate(out, 3, 11, 1, parts=True)
+    return out
+
+
+def _files(folder):
+    return {
+        p.relative_to(folder).as_posix(): p.read_bytes() for p in folder.rglob("*") if p.is_file()
+    }
+
+
+def test_two_runs_with_the_same_seed_give_byte_identical_files(run, tmp_path):
+    generate(tmp_path, 3, 11, 1, parts=True)
+    assert _files(tmp_path) == _files(run)
+
+
+def test_two_workers_give_the_same_bytes_as_one(run, tmp_path):
+    generate(tmp_path, 3, 11, 2, parts=True)
+    assert _files(tmp_path) == _files(run)
+
+
+def test_a_different_seed_gives_different_motors(run, tmp_path):
+    generate(tmp_path, 1, 12, 1, parts=False)
+    assert (tmp_path / "motor_0000.stl").read_bytes() != (run / "motor_0000.stl").read_bytes()
+
+
+def test_the_manifest_has_one_line_per_motor_with_id_seed_params_and_measures(run):
+    lines = (run / MANIFEST).read_text().splitlines()
+    records = [json.loads(line) for line in lines]
+    assert [r["id"] for r in records] == ["motor_0000", "motor_0001", "motor_0002"]
+    for i, record in enumerate(records):
+        assert record["seed"] == motor_seed(11, i)
+        assert set(record) == {
+            "id",
+            "seed",
+            *PARAMETER_NAMES,
+            "triangles",
+            "volume_mm3",
+            "area_mm2",
+        }
+        MotorParams.from_dict({n: record[n] for n in PARAMETER_NAMES})
+        mesh = trimesh.load(run / f"{record['id']}.stl")
+        assert len(mesh.faces) == record["triangles"]
+        assert mesh.is_watertight and mesh.body_count == 1
+        assert mesh.volume == pytest.approx(record["volume_mm3"], rel=1e-4)
+        assert mesh.area == pytest.approx(record["area_mm2"], rel=1e-4)
+
+
+def test_labels_and_part_files_come_with_every_motor(run):
+    mesh = trimesh.load(run / "motor_0000.stl", process=False)
+    labels = np.load(run / "motor_0000.labels.npy")
+    assert labels.shape == (len(mesh.faces),) and labels.max() == len(COMPONENTS) - 1
+    for part in COMPONENTS:
+        assert trimesh.load(run / "parts" / "motor_0000" / f"{part}.stl").is_volume, part
+
+
+def test_a_rerun_skips_finished_motors_and_rebuilds_a_missing_one(tmp_path):
+    assert generate(tmp_path, 2, 5, 1, parts=False) == 2
+    stamp = (tmp_path / "motor_0000.stl").stat().st_mtime_ns
+    (tmp_path / "motor_0001.stl").unlink()
+    assert generate(tmp_path, 3, 5, 1, parts=False) == 2  # motor 1 again, and the new motor 2
+    assert (tmp_path / "motor_0000.stl").stat().st_mtime_ns == stamp
+    assert sorted(read_manifest(tmp_path)) == ["motor_0000", "motor_0001", "motor_0002"]
+
+
+def test_a_rerun_with_another_seed_rebuilds_everything(tmp_path):
+    generate(tmp_path, 1, 5, 1, parts=False)
+    assert generate(tmp_path, 1, 6, 1, parts=False) == 1
+    assert read_manifest(tmp_path)["motor_0000"]["seed"] == motor_seed(6, 0)
+
+
+def test_a_write_killed_midway_leaves_neither_the_file_nor_a_temp_file(tmp_path, monkeypatch):
+    def killed(src, dst):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(os, "replace", killed)
+    with pytest.raises(KeyboardInterrupt):
+        atomic_write(tmp_path / "motor_0000.stl", b"x" * 1000)
+    assert list(tmp_path.iterdir()) == []
