@@ -29,14 +29,14 @@ class ReachResult(NamedTuple):
         q: (6,) the chosen solution [rad] (nearest to q_current), or None.
         reason: "" when ok, else "out_of_reach", "joint_limits" or "collision".
         n_solutions: closed-form solutions found (0..8).
-        n_free: of those, collision-free and inside the limits.
+        n_checked: solutions collision-checked, nearest first, until a free one was found.
     """
 
     ok: bool
     q: np.ndarray | None
     reason: str
     n_solutions: int
-    n_free: int
+    n_checked: int
 
 
 class PlanResult(NamedTuple):
@@ -231,10 +231,10 @@ class Cell:
         near = near[inside]
         order = np.argsort(np.abs(near - q_ref).sum(axis=1))
         angle = np.deg2rad(turntable_deg)
-        free = [k for k in order if not self._checker.collides(near[k], angle)]
-        if not free:
-            return ReachResult(False, None, "collision", len(sols), 0)
-        return ReachResult(True, near[free[0]].copy(), "", len(sols), len(free))
+        for n, k in enumerate(order, start=1):
+            if not self._checker.collides(near[k], angle):
+                return ReachResult(True, near[k].copy(), "", len(sols), n)
+        return ReachResult(False, None, "collision", len(sols), len(order))
 
     # -- planning -------------------------------------------------------------------------
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from typing import NamedTuple
 
 import numpy as np
@@ -73,7 +74,7 @@ def stop_and_go(
         The timed trajectory.
     """
     ts, qs, t0 = [np.zeros(1)], [waypoints[:1]], 0.0
-    for q0, q1 in zip(waypoints[:-1], waypoints[1:], strict=True):
+    for q0, q1 in itertools.pairwise(waypoints):
         dq = q1 - q0
         moving = np.abs(dq) > 0.0
         if not moving.any():
