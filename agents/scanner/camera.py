@@ -23,6 +23,7 @@ _REQUIRED_KEYS = (
     "working_distance_m",
     "incidence_limit_deg",
     "depth_noise_sigma_m",
+    "focus_distance_m",
 )
 
 
@@ -45,6 +46,7 @@ class CameraModel:
         incidence_limit_deg: largest angle between the surface normal and the direction to the
             camera, and to the projector, that still returns a measurement [deg].
         depth_noise_sigma_m: standard deviation of the Gaussian noise along each ray [m].
+        focus_distance_m: the distance the optics are focused at, inside the working range [m].
     """
 
     name: str
@@ -60,6 +62,7 @@ class CameraModel:
     max_distance_m: float
     incidence_limit_deg: float
     depth_noise_sigma_m: float
+    focus_distance_m: float
 
     def __post_init__(self) -> None:
         _check(self.width_px > 0 and self.height_px > 0, "resolution_px", self.width_px, "> 0")
@@ -84,6 +87,12 @@ class CameraModel:
         )
         _check(
             self.depth_noise_sigma_m >= 0.0, "depth_noise_sigma_m", self.depth_noise_sigma_m, ">= 0"
+        )
+        _check(
+            self.min_distance_m <= self.focus_distance_m <= self.max_distance_m,
+            "focus_distance_m",
+            self.focus_distance_m,
+            f"inside the working distance {self.min_distance_m}..{self.max_distance_m} m",
         )
         T = np.array(self.T_camera_projector, dtype=float)
         _check(T.shape == (4, 4), "T_camera_projector shape", T.shape, "(4, 4)")
@@ -142,6 +151,7 @@ class CameraModel:
             max_distance_m=float(data["working_distance_m"][1]),
             incidence_limit_deg=float(data["incidence_limit_deg"]),
             depth_noise_sigma_m=float(data["depth_noise_sigma_m"]),
+            focus_distance_m=float(data["focus_distance_m"]),
         )
 
     def replace(self, **changes: object) -> CameraModel:

@@ -43,6 +43,11 @@ class Coverage:
         if not isinstance(n_samples, int | np.integer) or n_samples < 1:
             raise ScannerError(f"n_samples = {n_samples!r} is out of range; allowed: integer >= 1")
         self.camera = CameraModel.load() if camera is None else camera
+        if scene is not None and scene.n_object_faces != len(mesh.faces):
+            raise ScannerError(
+                f"scene has {scene.n_object_faces} object faces but the mesh has {len(mesh.faces)}:"
+                " pass the RayScene built from this mesh"
+            )
         self.scene = RayScene(mesh, occluders) if scene is None else scene
         points, face_ids = trimesh.sample.sample_surface(mesh, int(n_samples), seed=seed)
         self.points = np.asarray(points, dtype=float)

@@ -1,6 +1,6 @@
 # Zivid 2 M70 structured-light camera. Sources and assumptions: README.md in this folder.
 name: zivid2_m70
-focus_distance_m: 0.7                 # source: zivid-isaac-sim camera model (documentation only)
+focus_distance_m: 0.7                 # source: zivid-isaac-sim camera model
 resolution_px: [1944, 1200]           # source: zivid-isaac-sim camera model
 focal_length_px: [1785.0, 1785.0]     # source: zivid-isaac-sim camera model; 57.1 x 37.2 deg FOV
 principal_point_px: [971.5, 599.5]    # ASSUMPTION: the image centre

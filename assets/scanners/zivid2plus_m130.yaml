@@ -1,6 +1,6 @@
 # Zivid 2+ M130 structured-light camera. Sources and assumptions: README.md in this folder.
 name: zivid2plus_m130
-focus_distance_m: 1.3                 # source: zivid-isaac-sim camera model (documentation only)
+focus_distance_m: 1.3                 # source: zivid-isaac-sim camera model
 resolution_px: [2448, 2048]           # source: zivid-isaac-sim camera model
 focal_length_px: [4028.0, 4028.0]     # source: zivid-isaac-sim camera model; 33.8 x 28.5 deg FOV
 principal_point_px: [1223.5, 1023.5]  # ASSUMPTION: the image centre

@@ -1,6 +1,6 @@
 # Zivid 2+ M60 structured-light camera. Sources and assumptions: README.md in this folder.
 name: zivid2plus_m60
-focus_distance_m: 0.6                 # source: zivid-isaac-sim camera model (documentation only)
+focus_distance_m: 0.6                 # source: zivid-isaac-sim camera model
 resolution_px: [2448, 2048]           # source: zivid-isaac-sim camera model
 focal_length_px: [2481.0, 2481.0]     # source: zivid-isaac-sim camera model; 52.5 x 44.9 deg FOV
 principal_point_px: [1223.5, 1023.5]  # ASSUMPTION: the image centre

@@ -11,6 +11,8 @@ EXPECTED_FOV_DEG = {
     "zivid2plus_m130": (33.8, 28.5),
 }
 
+EXPECTED_FOCUS_M = {"zivid2plus_m60": 0.6, "zivid2_m70": 0.7, "zivid2plus_m130": 1.3}
+
 
 @pytest.mark.parametrize("name", sorted(EXPECTED_FOV_DEG))
 def test_every_shipped_camera_loads_with_the_published_field_of_view(name):
@@ -18,6 +20,7 @@ def test_every_shipped_camera_loads_with_the_published_field_of_view(name):
     assert camera.name == name
     np.testing.assert_allclose(camera.fov_deg, EXPECTED_FOV_DEG[name], atol=0.06)
     assert 0.105 < np.linalg.norm(camera.p_camera_projector) < 0.115
+    assert camera.focus_distance_m == EXPECTED_FOCUS_M[name]
 
 
 def test_every_yaml_in_the_asset_folder_is_a_tested_model():
@@ -50,6 +53,7 @@ def test_corner_rays_pass_through_the_corner_binned_pixel_centres():
         ({"incidence_limit_deg": 95.0}, "incidence_limit_deg"),
         ({"min_distance_m": 1.5}, "working_distance_m"),
         ({"depth_noise_sigma_m": -1.0}, "depth_noise_sigma_m"),
+        ({"focus_distance_m": 3.0}, "focus_distance_m"),
     ],
 )
 def test_out_of_range_parameters_raise_an_error_naming_the_key(changes, key):

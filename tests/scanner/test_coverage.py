@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from agents.scanner import Coverage, ScannerError, look_at, sector_views
+from agents.scanner import Coverage, RayScene, ScannerError, look_at, sector_views
 
 N = 20000
 # Binomial sampling error of a fraction near 0.5 with N samples is ~0.35 percentage points.
@@ -140,6 +140,9 @@ def test_visible_mask_and_copy_leave_the_original_untouched_and_reset_clears(
     assert twin.percent == 0.0 and not twin.covered.any()
 
 
-def test_a_nonpositive_sample_count_is_rejected(sphere):
+def test_a_nonpositive_sample_count_or_a_foreign_scene_is_rejected(sphere):
     with pytest.raises(ScannerError, match="n_samples"):
         Coverage(sphere, 0)
+    other = RayScene(trimesh.creation.box(extents=(0.1, 0.1, 0.1)))
+    with pytest.raises(ScannerError, match="object faces"):
+        Coverage(sphere, 100, scene=other)
