@@ -23,7 +23,7 @@ def test_a_non_finite_or_non_numeric_value_raises_naming_the_parameter(value):
 
 
 def test_a_fractional_tooth_count_raises_naming_the_parameter():
-    with pytest.raises(ParameterError, match="pinion_teeth = 10.5"):
+    with pytest.raises(ParameterError, match=r"pinion_teeth = 10\.5"):
         _with(pinion_teeth=10.5)
 
 
