@@ -18,7 +18,13 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from motorgen.export import is_finished, read_manifest, write_manifest, write_motor
+from motorgen.export import (
+    is_finished,
+    read_manifest,
+    remove_stale_temporaries,
+    write_manifest,
+    write_motor,
+)
 from motorgen.preview import preview
 from motorgen.spec import describe
 
@@ -79,6 +85,7 @@ def generate(out: Path, n: int, seed: int, workers: int, parts: bool) -> int:
         How many motors were built (not skipped).
     """
     out.mkdir(parents=True, exist_ok=True)
+    remove_stale_temporaries(out)
     records = read_manifest(out)
     todo = [i for i in range(n) if not is_finished(out, i, seed, records, parts)]
     bar = tqdm(total=n, initial=n - len(todo), unit="motor", desc="motorgen")

@@ -51,6 +51,14 @@ def atomic_write(path: Path, data: bytes) -> None:
         raise
 
 
+def remove_stale_temporaries(out: Path) -> int:
+    """Delete temporary files a killed run left behind in ``out``; return how many."""
+    stale = [p for p in out.rglob(".*.tmp") if p.is_file()]
+    for path in stale:
+        path.unlink(missing_ok=True)
+    return len(stale)
+
+
 def stl_bytes(mesh: trimesh.Trimesh) -> bytes:
     """Binary STL of a mesh with a fixed header, so equal meshes give equal bytes."""
     triangles = np.asarray(mesh.vertices, dtype=np.float32)[mesh.faces]
@@ -138,6 +146,8 @@ def is_finished(
     record = records.get(name)
     if record is None or record.get("seed") != motor_seed(run_seed, index):
         return False
-    if any(n not in record for n in PARAMETER_NAMES) or not (out / f"{name}.stl").exists():
+    if any(n not in record for n in PARAMETER_NAMES):
+        return False
+    if not (out / f"{name}.stl").exists() or not (out / f"{name}.labels.npy").exists():
         return False
     return not parts or (out / "parts" / name).is_dir()

@@ -91,8 +91,3 @@ def hexagon(across_corners_radius: float) -> manifold3d.CrossSection:
 def circle(radius: float) -> manifold3d.CrossSection:
     """A circle with a diameter-dependent segment count [mm]."""
     return manifold3d.CrossSection.circle(radius, segments(2 * radius))
-
-
-def labelled(solid: manifold3d.Manifold) -> manifold3d.Manifold:
-    """Give a part its own original ID so its faces can be traced through the union."""
-    return solid.as_original()

@@ -1,6 +1,7 @@
 import manifold3d
 import numpy as np
 import pytest
+from trimesh.ray.ray_pyembree import RayMeshIntersector
 
 from motorgen.assemble import build, build_motor, part_mesh
 from motorgen.params import MotorParams
@@ -93,3 +94,17 @@ def test_the_pinion_gear_sits_inside_the_nose_without_touching_it():
 def test_build_returns_the_same_vertices_for_the_same_parameters():
     a, b = build(sample(9)), build(sample(9))
     assert np.array_equal(a.vertices, b.vertices) and np.array_equal(a.faces, b.faces)
+
+
+def test_the_pinion_shows_through_the_side_window_of_the_nose():
+    params = MotorParams.default()
+    motor = build_motor(params)
+    pinion = np.asarray(motor.parts["pinion"].bounding_box())
+    x_mid = (pinion[0] + pinion[3]) / 2
+    z_axis = (pinion[2] + pinion[5]) / 2
+    intersector = RayMeshIntersector(motor.mesh)
+    origins = np.array([[x_mid, -300.0, z_axis], [x_mid, 0.0, -300.0]])
+    directions = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])  # through the window; from below
+    first = intersector.intersects_first(origins, directions)
+    assert motor.labels[first[0]] == COMPONENTS.index("pinion")
+    assert motor.labels[first[1]] != COMPONENTS.index("pinion")

@@ -93,3 +93,12 @@ def test_a_write_killed_midway_leaves_neither_the_file_nor_a_temp_file(tmp_path,
     with pytest.raises(KeyboardInterrupt):
         atomic_write(tmp_path / "motor_0000.stl", b"x" * 1000)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_rerun_removes_temporaries_left_by_a_killed_run(tmp_path):
+    generate(tmp_path, 1, 5, 1, parts=False)
+    stale = tmp_path / ".motor_0001.stl.abc123.tmp"
+    stale.write_bytes(b"half an stl")
+    generate(tmp_path, 2, 5, 1, parts=False)
+    assert not stale.exists()
+    assert trimesh.load(tmp_path / "motor_0001.stl").is_watertight
