@@ -1,0 +1,460 @@
+"""The next-view decision: what the service, the demo and the evaluation share.
+
+A cell controller has scanned part of an unknown object and asks where to go next. One decision:
+
+1. the look-at centre of the part is estimated from the cloud (``p_object_centre``),
+2. the cloud becomes the policy's observation through ``agents.env.observation.encode_cloud``,
+3. the policy's action becomes a ``View`` and a camera pose ``T_base_camera``,
+4. the object's collision body is built from the cloud (``cell.set_object(points=...)``),
+5. ``cell.reach`` solves IK and checks collision; if the policy's own pose is not reachable, a
+   bounded, seeded search around the action looks for the nearest reachable one,
+6. ``cell.plan`` gives the collision-free, timed joint path from the current configuration.
+
+The result is a ``Decision``; a decision is never a pose without a planned path: when no candidate
+is reachable and plannable, ``NoReachableViewError`` says why.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import TYPE_CHECKING, NamedTuple, Protocol
+
+import numpy as np
+import yaml
+
+from agents.baselines.heuristic import HeuristicPlanner
+from agents.env.actions import MAPPERS, ActionMapper, View, ViewRanges
+from agents.env.observation import encode_cloud
+from agents.policies import LoadedPolicy, load_policy
+from agents.scanner import CameraModel
+from agents.scanner.camera import ASSET_DIR as CAMERA_ASSET_DIR
+
+if TYPE_CHECKING:
+    from agents.cell import Cell, ReachResult
+
+__all__ = [
+    "DEFAULT_POLICY",
+    "NOMINAL_ENVELOPE_M",
+    "NOMINAL_HEIGHT_M",
+    "POLICY_DIR",
+    "STAGES",
+    "Decision",
+    "DecisionPolicy",
+    "FallbackConfig",
+    "HeuristicPolicy",
+    "LearnedPolicy",
+    "NextViewError",
+    "NoReachableViewError",
+    "PolicyMismatchError",
+    "UnknownPolicyError",
+    "decide",
+    "discover_policies",
+    "envelope_points",
+    "p_object_centre",
+]
+
+POLICY_DIR = Path(__file__).resolve().parents[1] / "assets" / "policies"
+# The policy the service and the demo use when none is named. Until a trained policy ships this is
+# the fixed heuristic; switching the default is this one line (or VPP_POLICY in the environment).
+DEFAULT_POLICY = "heuristic"
+
+# Height of a part [m] assumed before anything is seen (the first request has an empty cloud):
+# the generated starter motors stand 0.147-0.174 m tall (motorgen seeds 0-7).
+NOMINAL_HEIGHT_M = 0.16
+# Half-extents x, y and height z [m] of the box assumed to hold an unseen part: larger than every
+# generated motor (at most 0.265 x 0.164 x 0.174 m over seeds 0-7), so the arm keeps clear of it.
+NOMINAL_ENVELOPE_M = (0.14, 0.085, 0.18)
+MIN_BODY_POINTS = 4  # fewer points span no volume: the nominal envelope stands in
+
+# "plan" includes the time parametrisation: cell.plan returns the timed path in one call.
+STAGES = ("encode", "policy", "body", "ik", "collision", "plan")
+
+
+class NextViewError(Exception):
+    """Root of the errors a next-view decision raises."""
+
+
+class UnknownPolicyError(NextViewError, KeyError):
+    """A policy name that the registry does not hold."""
+
+    def __str__(self) -> str:
+        return str(self.args[0])
+
+
+class PolicyMismatchError(NextViewError, ValueError):
+    """The request asks for an action variant the policy does not output."""
+
+
+class NoReachableViewError(NextViewError):
+    """Neither the policy's view nor any searched neighbour is reachable along a planned path.
+
+    Attributes:
+        reason: the last failure reason of the cell (e.g. "out_of_reach", "collision", "no_path").
+        tried: how many candidate views were checked.
+    """
+
+    def __init__(self, reason: str, tried: int) -> None:
+        super().__init__(f"no reachable view among {tried} candidates (last reason: {reason})")
+        self.reason = reason
+        self.tried = tried
+
+
+def p_object_centre(
+    points_object: np.ndarray, nominal_height_m: float = NOMINAL_HEIGHT_M
+) -> np.ndarray:
+    """The look-at centre of the part in the object frame: (0, 0, z_top / 2) [m].
+
+    z = 0 is the part's lowest point (it rests on the fixture), x = 0 and y = 0 lie on the motor
+    axis' centre, so the centre needs only the top: z_top = the highest observed point. With no
+    points, the nominal height stands in. The environment places its camera around the same point.
+
+    Args:
+        points_object: (M, 3) observed points in the object frame [m]; M may be 0.
+        nominal_height_m: z_top assumed for an empty cloud [m].
+
+    Returns:
+        (3,) centre [m].
+    """
+    pts = np.asarray(points_object).reshape(-1, 3)
+    z_top = float(pts[:, 2].max()) if len(pts) else float(nominal_height_m)
+    return np.array([0.0, 0.0, 0.5 * z_top])
+
+
+def envelope_points(half_extents_m: tuple[float, float, float] = NOMINAL_ENVELOPE_M) -> np.ndarray:
+    """Corners of the box assumed to hold an unseen part (object frame, z from 0 up) [m]."""
+    hx, hy, hz = half_extents_m
+    return np.array([[x, y, z] for x in (-hx, hx) for y in (-hy, hy) for z in (0.0, hz)])
+
+
+# --- decision policies ---------------------------------------------------------------------------
+
+
+class DecisionPolicy(Protocol):
+    """What proposes the next action: a learned policy or a fixed stand-in.
+
+    Attributes:
+        name: registry name.
+        kind: "learned" or "heuristic".
+        action_types: the action variants it can output.
+        n_points: rows of the observation it reads.
+    """
+
+    name: str
+    kind: str
+    action_types: tuple[str, ...]
+    n_points: int
+
+    def propose(self, observation: np.ndarray, scans_done: int, mapper: ActionMapper) -> np.ndarray:
+        """The action in [-1, 1]^mapper.dim for this observation."""
+        ...
+
+
+class LearnedPolicy:
+    """A trained SB3 policy from ``assets/policies/<name>.zip`` (loaded with ``load_policy``)."""
+
+    kind = "learned"
+
+    def __init__(self, policy: LoadedPolicy) -> None:
+        self.policy = policy
+        self.name = policy.name
+        self.action_types = (policy.action_type,)
+        self.n_points = policy.n_points
+        self._lock = threading.Lock()  # one torch forward pass at a time per model
+
+    def propose(self, observation: np.ndarray, scans_done: int, mapper: ActionMapper) -> np.ndarray:
+        with self._lock:
+            return self.policy.act(observation)
+
+
+class _Focus(NamedTuple):
+    """The camera attribute ``HeuristicPlanner.begin_episode`` reads."""
+
+    focus_distance_m: float
+
+
+class _HeuristicContext(NamedTuple):
+    """The part of an environment ``HeuristicPlanner.begin_episode`` reads."""
+
+    camera: _Focus
+    mapper: ActionMapper
+    ranges: ViewRanges
+
+
+def focus_distance_m(camera: CameraModel) -> float:
+    """The scanner's focus distance [m], from its model YAML (``focus_distance_m``)."""
+    value = getattr(camera, "focus_distance_m", None)
+    if value is None:
+        with (CAMERA_ASSET_DIR / f"{camera.name}.yaml").open() as f:
+            value = yaml.safe_load(f)["focus_distance_m"]
+    return float(value)
+
+
+_NO_OBS = np.zeros((0, 3), dtype=np.float32)
+
+
+class HeuristicPolicy:
+    """The fixed heuristic of the published comparison, indexed by the number of scans done.
+
+    The views are ``HeuristicPlanner``'s (one pose, the table turned 360 / n_views per scan); after
+    ``n_views`` scans the cycle repeats. It reads no observation, so it serves any action variant.
+
+    Args:
+        camera: the scanner model (its focus distance is the heuristic's distance).
+        ranges: the action ranges.
+        planner: the heuristic's definition; the published one by default.
+    """
+
+    kind = "heuristic"
+    action_types = tuple(MAPPERS)
+    n_points = 512
+
+    def __init__(
+        self, camera: CameraModel, ranges: ViewRanges, planner: HeuristicPlanner | None = None
+    ) -> None:
+        self.planner = planner or HeuristicPlanner()
+        self.name = self.planner.name
+        self._actions: dict[str, list[np.ndarray]] = {}
+        for name, mapper in MAPPERS.items():
+            context = _HeuristicContext(_Focus(focus_distance_m(camera)), mapper, ranges)
+            self.planner.begin_episode(context, seed=0)
+            actions = []
+            while (action := self.planner.act(_NO_OBS, {})) is not None:
+                actions.append(action)
+            self._actions[name] = actions
+
+    def propose(self, observation: np.ndarray, scans_done: int, mapper: ActionMapper) -> np.ndarray:
+        actions = self._actions[mapper.name]
+        return actions[scans_done % len(actions)].copy()
+
+
+def discover_policies(
+    camera: CameraModel, ranges: ViewRanges, policy_dir: str | Path = POLICY_DIR
+) -> dict[str, DecisionPolicy]:
+    """The decision policies on offer: every ``<name>.zip`` of ``policy_dir`` and the heuristic.
+
+    Args:
+        camera: the scanner model.
+        ranges: the action ranges.
+        policy_dir: folder of trained policies (each ``.zip`` with its ``.json`` config).
+
+    Returns:
+        name -> policy; the heuristic under "heuristic".
+    """
+    policies: dict[str, DecisionPolicy] = {}
+    heuristic = HeuristicPolicy(camera, ranges)
+    policies[heuristic.name] = heuristic
+    directory = Path(policy_dir)
+    if directory.is_dir():
+        for path in sorted(directory.glob("*.zip")):
+            learned = LearnedPolicy(load_policy(path))
+            policies[learned.name] = learned
+    return policies
+
+
+# --- the decision --------------------------------------------------------------------------------
+
+
+class FallbackConfig(NamedTuple):
+    """The bounded search around an unreachable action.
+
+    Attributes:
+        radii: standard deviations of the Gaussian perturbations, in action units (the action
+            space is [-1, 1] per component), tried from small to large.
+        per_radius: candidates drawn per radius.
+        max_plans: at most this many reachable candidates are handed to the planner.
+        seed: seed of the perturbations (the same request gets the same answer).
+    """
+
+    radii: tuple[float, ...] = (0.05, 0.15, 0.35, 0.7)
+    per_radius: int = 16
+    max_plans: int = 3
+    seed: int = 0
+
+
+DEFAULT_FALLBACK = FallbackConfig()
+
+
+class Decision(NamedTuple):
+    """The next view and how to get there.
+
+    Attributes:
+        T_base_camera: 4x4 camera optical frame in the robot base frame [m].
+        turntable_deg: table angle to turn to before the scan [deg].
+        q_target: (6,) joint configuration of the view [rad].
+        t: (N,) path times [s], from 0.
+        q_path: (N, 6) joint path [rad] from the current configuration to q_target.
+        duration_s: path duration [s].
+        fallback_used: the policy's own view was not reachable; a neighbour was taken.
+        policy: the deciding policy's name.
+        action_type: "3t1r" or "3t3r".
+        action: the action taken (the policy's, or the neighbour's) in [-1, 1].
+        view: the view the action maps to.
+        candidates_tried: candidate views checked for reachability.
+        timings_ms: time per stage [ms] (keys: ``STAGES`` and "total").
+    """
+
+    T_base_camera: np.ndarray
+    turntable_deg: float
+    q_target: np.ndarray
+    t: np.ndarray
+    q_path: np.ndarray
+    duration_s: float
+    fallback_used: bool
+    policy: str
+    action_type: str
+    action: np.ndarray
+    view: View
+    candidates_tried: int
+    timings_ms: dict[str, float]
+
+
+class _Clock:
+    """Accumulates wall time per stage [ms]: ``with clock("plan"): ...``."""
+
+    def __init__(self) -> None:
+        self.ms = dict.fromkeys(STAGES, 0.0)
+        self._t0 = time.perf_counter()
+
+    @contextmanager
+    def __call__(self, stage: str) -> Iterator[None]:
+        t = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.ms[stage] += 1e3 * (time.perf_counter() - t)
+
+    def total(self) -> dict[str, float]:
+        return {**self.ms, "total": 1e3 * (time.perf_counter() - self._t0)}
+
+
+def T_base_camera_of(cell: Cell, view: View, p_object_centre_m: np.ndarray) -> np.ndarray:
+    """The camera pose a view asks for, in the base frame, looking at the part's centre.
+
+    The look-at point is the object-frame centre at table angle 0 expressed in the (fixed)
+    turntable frame, as the environment places it.
+    """
+    T_turntable_object0 = np.linalg.solve(cell.T_base_turntable, cell.T_base_object(0.0))
+    p_turntable_lookat = (T_turntable_object0 @ np.append(p_object_centre_m, 1.0))[:3]
+    return cell.T_base_turntable @ view.T_turntable_camera(p_turntable_lookat)
+
+
+def _candidates(action: np.ndarray, fallback: FallbackConfig) -> list[np.ndarray]:
+    """The policy's action, then seeded neighbours ordered by distance to it."""
+    rng = np.random.default_rng(fallback.seed)
+    out = [action]
+    for radius in fallback.radii:
+        noise = rng.normal(0.0, radius, (fallback.per_radius, len(action)))
+        ring = np.clip(action + noise, -1.0, 1.0).astype(np.float32)
+        order = np.argsort(np.linalg.norm(ring - action, axis=1))
+        out.extend(ring[order])
+    return out
+
+
+def _reach(
+    cell: Cell, view: View, centre: np.ndarray, q_current: np.ndarray, clock: _Clock
+) -> tuple[np.ndarray, ReachResult]:
+    """The view's pose and whether the cell reaches it (IK and collision timed apart)."""
+    T = T_base_camera_of(cell, view, centre)
+    t0 = time.perf_counter()
+    with clock("ik"):
+        cell.ik(T)
+    ik_ms = 1e3 * (time.perf_counter() - t0)
+    with clock("collision"):
+        reach = cell.reach(T, view.turntable_deg, q_current)
+        free_to_turn = reach.ok and cell.is_valid(q_current, view.turntable_deg)
+    # cell.reach solves the IK again before its collision checks: count only the rest.
+    clock.ms["collision"] = max(0.0, clock.ms["collision"] - ik_ms)
+    if reach.ok and not free_to_turn:
+        # The table turns while the arm waits at q_current: it must stay clear at the new angle.
+        return T, reach._replace(ok=False, reason="table_turn_blocked")
+    return T, reach
+
+
+def decide(
+    cell: Cell,
+    policy: DecisionPolicy,
+    points_object: np.ndarray,
+    q_current: np.ndarray,
+    scans_done: int,
+    ranges: ViewRanges,
+    action_type: str | None = None,
+    fallback: FallbackConfig = DEFAULT_FALLBACK,
+) -> Decision:
+    """The next reachable view with its planned, timed path.
+
+    The cell's object body is replaced by one built from the cloud (or the nominal envelope when
+    fewer than 4 points are given), so the cell must not be shared with a concurrent decision.
+
+    Args:
+        cell: the station (mutated: its object body).
+        policy: the decision policy.
+        points_object: (M, 3) observed points in the object frame [m] (M may be 0).
+        q_current: (6,) the robot's current configuration [rad].
+        scans_done: scans taken so far on this part.
+        ranges: action ranges (r over the scanner's working distance).
+        action_type: "3t1r" | "3t3r"; None: the policy's first variant.
+        fallback: the bounded search when the policy's view is not reachable.
+
+    Returns:
+        The decision.
+
+    Raises:
+        PolicyMismatchError: the policy does not output ``action_type`` actions.
+        NoReachableViewError: no candidate is reachable along a planned path.
+    """
+    clock = _Clock()
+    action_type = action_type or policy.action_types[0]
+    if action_type not in policy.action_types:
+        raise PolicyMismatchError(
+            f"policy {policy.name!r} outputs {list(policy.action_types)} actions, "
+            f"not {action_type!r}"
+        )
+    mapper = MAPPERS[action_type]
+    points = np.asarray(points_object, dtype=np.float32).reshape(-1, 3)
+    q_current = np.asarray(q_current, dtype=np.float64).reshape(6)
+    centre = p_object_centre(points)
+    rng = np.random.default_rng(fallback.seed)
+    with clock("encode"):
+        obs = encode_cloud(points, centre, policy.n_points, rng)
+    with clock("policy"):
+        action = policy.propose(obs, scans_done, mapper)
+    action = np.clip(np.asarray(action, dtype=np.float32).reshape(-1), -1.0, 1.0)
+    body_points = points if len(points) >= MIN_BODY_POINTS else envelope_points()
+    with clock("body"):
+        cell.set_object(points=body_points.astype(np.float64))
+
+    reason, tried, plans = "none", 0, 0
+    for k, candidate in enumerate(_candidates(action, fallback)):
+        view = mapper.to_view(candidate, ranges)
+        tried += 1
+        T_base_camera, reach = _reach(cell, view, centre, q_current, clock)
+        if not reach.ok:
+            reason = str(reach.reason)
+            continue
+        with clock("plan"):
+            plan = cell.plan(q_current, reach.q, view.turntable_deg)
+        plans += 1
+        if plan.ok:
+            return Decision(
+                T_base_camera=T_base_camera,
+                turntable_deg=float(view.turntable_deg),
+                q_target=np.asarray(plan.q[-1], dtype=np.float64),
+                t=np.asarray(plan.t, dtype=np.float64),
+                q_path=np.asarray(plan.q, dtype=np.float64),
+                duration_s=float(plan.duration_s),
+                fallback_used=k > 0,
+                policy=policy.name,
+                action_type=action_type,
+                action=candidate,
+                view=view,
+                candidates_tried=tried,
+                timings_ms=clock.total(),
+            )
+        reason = f"no_path: {plan.reason}"
+        if plans >= fallback.max_plans:
+            break
+    raise NoReachableViewError(reason, tried)

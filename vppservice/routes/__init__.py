@@ -1,0 +1,1 @@
+"""HTTP routes: the next-view decision, health and the policy list."""

@@ -1,0 +1,179 @@
+"""What one service process holds: the decision policies and a pool of cells.
+
+A ``Cell`` carries the object's collision body as mutable state, so a decision holds one cell of
+the pool for its whole duration; concurrent requests use different cells or wait for one.
+"""
+
+from __future__ import annotations
+
+import logging
+import queue
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+import numpy as np
+
+from agents.cell import Cell
+from agents.env.actions import ViewRanges
+from agents.nextview import (
+    Decision,
+    DecisionPolicy,
+    FallbackConfig,
+    NoReachableViewError,
+    UnknownPolicyError,
+    decide,
+    discover_policies,
+)
+from agents.scanner import CameraModel
+from vppservice.errors import CellBusyError, NotReadyError
+from vppservice.settings import ServiceSettings
+
+__all__ = ["CellPool", "Runtime", "RuntimeLoader"]
+
+log = logging.getLogger("vppservice")
+
+
+class CellPool:
+    """A fixed set of cells handed out one request at a time.
+
+    Args:
+        cells: the cells (built from the same configuration).
+        wait_s: how long ``hold`` waits for a free cell [s].
+    """
+
+    def __init__(self, cells: list[Cell], wait_s: float) -> None:
+        self._free: queue.Queue[Cell] = queue.Queue()
+        for cell in cells:
+            self._free.put(cell)
+        self.size = len(cells)
+        self.wait_s = wait_s
+        self.template = cells[0]
+
+    @contextmanager
+    def hold(self) -> Iterator[Cell]:
+        """A cell for the caller alone; it goes back to the pool on exit."""
+        try:
+            cell = self._free.get(timeout=self.wait_s)
+        except queue.Empty as exc:
+            raise CellBusyError(
+                f"all {self.size} cells stayed busy for {self.wait_s} s; retry later"
+            ) from exc
+        try:
+            yield cell
+        finally:
+            self._free.put(cell)
+
+
+class Runtime:
+    """Loaded policies and cells, and the decision for one request.
+
+    Args:
+        settings: the service settings.
+    """
+
+    def __init__(self, settings: ServiceSettings) -> None:
+        self.settings = settings
+        camera = CameraModel.load(settings.scanner)
+        self.ranges = ViewRanges(r_m=(camera.min_distance_m, camera.max_distance_m))
+        self.policies: dict[str, DecisionPolicy] = discover_policies(
+            camera, self.ranges, settings.policy_dir
+        )
+        if settings.policy not in self.policies:
+            raise UnknownPolicyError(
+                f"default policy {settings.policy!r} is not one of {sorted(self.policies)}"
+            )
+        make = (lambda: Cell.from_yaml(settings.cell_yaml)) if settings.cell_yaml else Cell.default
+        self.cells = CellPool([make() for _ in range(settings.cells)], settings.cell_wait_s)
+        self.fallback = FallbackConfig(seed=settings.seed)
+
+    @property
+    def joint_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lower, upper) joint limits [rad]."""
+        return self.cells.template.lower, self.cells.template.upper
+
+    def policy(self, name: str | None) -> DecisionPolicy:
+        """The named policy, or the default one."""
+        name = self.settings.policy if name is None else name
+        if name not in self.policies:
+            raise UnknownPolicyError(f"policy {name!r} is not one of {sorted(self.policies)}")
+        return self.policies[name]
+
+    def decide(
+        self,
+        points: np.ndarray,
+        frame: str,
+        joints: np.ndarray,
+        turntable_deg: float,
+        scans_done: int,
+        policy: str | None,
+        action_type: str | None,
+    ) -> Decision:
+        """One next-view decision on a cell of the pool (see ``agents.nextview.decide``).
+
+        Args:
+            points: (M, 3) cloud [m] in ``frame``.
+            frame: "object" (the part's frame at ``turntable_deg``) or "base".
+            joints: (6,) current configuration [rad].
+            turntable_deg: current table angle [deg].
+            scans_done: scans taken so far.
+            policy: policy name, or None for the default.
+            action_type: "3t1r" | "3t3r" | None (the policy's own).
+        """
+        chosen = self.policy(policy)
+        with self.cells.hold() as cell:
+            if frame == "base" and len(points):
+                T_object_base = np.linalg.inv(cell.T_base_object(turntable_deg))
+                points = points @ T_object_base[:3, :3].T + T_object_base[:3, 3]
+            try:
+                return decide(
+                    cell, chosen, points, joints, scans_done, self.ranges, action_type,
+                    self.fallback,
+                )  # fmt: skip
+            except NoReachableViewError as exc:
+                # Say so when the cause is where the robot stands, not where it should go.
+                if cell.is_valid(joints, turntable_deg):
+                    raise
+                pairs = cell.colliding_pairs(joints, turntable_deg)
+                reason = f"current joints collide at {turntable_deg} deg: {pairs}"
+                raise NoReachableViewError(reason, exc.tried) from None
+
+
+class RuntimeLoader:
+    """Builds the runtime on a background thread so ``/health`` can answer while it loads."""
+
+    def __init__(self, settings: ServiceSettings) -> None:
+        self.settings = settings
+        self.runtime: Runtime | None = None
+        self.error: str | None = None
+        self._done = threading.Event()
+        self._thread = threading.Thread(target=self._load, name="vpp-load", daemon=True)
+
+    def start(self) -> None:
+        self._thread.start()
+
+    def _load(self) -> None:
+        try:
+            self.runtime = Runtime(self.settings)
+        except Exception as exc:  # reported by /health; the process stays up to say why
+            log.exception("loading the policies and cells failed")
+            self.error = f"{type(exc).__name__}: {exc}"
+        finally:
+            self._done.set()
+
+    def wait(self, timeout_s: float) -> bool:
+        """Block until loading ends; True if the runtime is ready."""
+        self._done.wait(timeout_s)
+        return self.runtime is not None
+
+    @property
+    def status(self) -> str:
+        if self.runtime is not None:
+            return "ready"
+        return "failed" if self.error else "loading"
+
+    def get(self) -> Runtime:
+        """The runtime, or NotReadyError while loading or after a failed load."""
+        if self.runtime is None:
+            raise NotReadyError(f"service not ready ({self.status}): {self.error or 'loading'}")
+        return self.runtime
