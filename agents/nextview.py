@@ -196,16 +196,22 @@ def focus_distance_m(camera: CameraModel) -> float:
 _NO_OBS = np.zeros((0, 3), dtype=np.float32)
 
 
+# The published heuristic's six views, then a second ring lower down (theta 67.5 deg, the sector's
+# edge) so a controller that keeps asking gets new surface instead of the same six views again.
+DEFAULT_RINGS = (HeuristicPlanner(), HeuristicPlanner(theta_deg=67.5))
+
+
 class HeuristicPolicy:
     """The fixed heuristic of the published comparison, indexed by the number of scans done.
 
-    The views are ``HeuristicPlanner``'s (one pose, the table turned 360 / n_views per scan); after
-    ``n_views`` scans the cycle repeats. It reads no observation, so it serves any action variant.
+    Each ring is a ``HeuristicPlanner`` (one pose, the table turned 360 / n_views per scan); the
+    first ring is the published heuristic, and the rings follow each other, then repeat. It
+    reads no observation, so it serves any action variant.
 
     Args:
         camera: the scanner model (its focus distance is the heuristic's distance).
         ranges: the action ranges.
-        planner: the heuristic's definition; the published one by default.
+        rings: the heuristic planners, in order.
     """
 
     kind = "heuristic"
@@ -213,18 +219,19 @@ class HeuristicPolicy:
     n_points = 512
 
     def __init__(
-        self, camera: CameraModel, ranges: ViewRanges, planner: HeuristicPlanner | None = None
+        self,
+        camera: CameraModel,
+        ranges: ViewRanges,
+        rings: tuple[HeuristicPlanner, ...] = DEFAULT_RINGS,
     ) -> None:
-        self.planner = planner or HeuristicPlanner()
-        self.name = self.planner.name
-        self._actions: dict[str, list[np.ndarray]] = {}
+        self.name = rings[0].name
+        focus = _Focus(focus_distance_m(camera))
+        self._actions: dict[str, list[np.ndarray]] = {name: [] for name in MAPPERS}
         for name, mapper in MAPPERS.items():
-            context = _HeuristicContext(_Focus(focus_distance_m(camera)), mapper, ranges)
-            self.planner.begin_episode(context, seed=0)
-            actions = []
-            while (action := self.planner.act(_NO_OBS, {})) is not None:
-                actions.append(action)
-            self._actions[name] = actions
+            for planner in rings:
+                planner.begin_episode(_HeuristicContext(focus, mapper, ranges), seed=0)
+                while (action := planner.act(_NO_OBS, {})) is not None:
+                    self._actions[name].append(action)
 
     def propose(self, observation: np.ndarray, scans_done: int, mapper: ActionMapper) -> np.ndarray:
         actions = self._actions[mapper.name]

@@ -1,0 +1,269 @@
+"""``vpp demo``: the cell controller played against the simulated cell, through the real service.
+
+A few motors are generated with motorgen (or read from ``--motors DIR``), the service is started
+as a child process on a free local port, and for each motor the controller loop runs:
+
+1. send the cumulative cloud (object frame, downsampled) and the robot's joints,
+2. re-check the returned path against the TRUE mesh (``cell.check_path``) and the table turn,
+3. follow it, turn the table, acquire with the simulated scanner, update the coverage,
+
+until ``--goal`` percent coverage or ``--max-scans`` scans. It prints a table per motor and writes
+a PNG of the final coverage and the camera positions. The service is always shut down.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+import tempfile
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import NamedTuple
+
+import httpx
+import numpy as np
+import trimesh
+
+from agents.cell import Cell
+from agents.env.motors import MM_TO_M, MotorSet, MotorSetError
+from agents.scanner import CameraModel, Coverage, RayScene, acquire, fixed_size
+from agents.scanner.render import render_coverage
+from vppservice.server import ServiceProcess, ServiceStartError
+
+__all__ = ["ScanRow", "build_parser", "generate_motors", "main", "run_motor"]
+
+
+class ScanRow(NamedTuple):
+    """One line of the per-scan table."""
+
+    scan: int
+    coverage_pct: float
+    new_pct: float
+    position_m: tuple[float, float, float]
+    turntable_deg: float
+    path_s: float
+    latency_ms: float
+    server_ms: float
+    fallback: bool
+
+
+class MotorResult(NamedTuple):
+    """A motor's run: its rows, whether it ended on a refusal, and the PNG."""
+
+    motor_id: str
+    rows: list[ScanRow]
+    stopped: str
+    png: Path
+
+
+def generate_motors(n: int, out: Path, first_seed: int = 0) -> list[tuple[str, Path]]:
+    """Write n motorgen motors as STL [mm] into ``out``; returns (id, path) pairs."""
+    import motorgen
+
+    out.mkdir(parents=True, exist_ok=True)
+    motors = []
+    for seed in range(first_seed, first_seed + n):
+        path = out / f"motor_{seed:04d}.stl"
+        motorgen.build(motorgen.sample(seed=seed)).export(path)
+        motors.append((path.stem, path))
+    return motors
+
+
+def _load_m(path: Path) -> trimesh.Trimesh:
+    mesh = trimesh.load_mesh(path, file_type="stl", process=True)
+    mesh.apply_scale(MM_TO_M)
+    return mesh
+
+
+class _Controller:
+    """The simulated station: the true part, the scanner, and what has been measured."""
+
+    def __init__(self, mesh: trimesh.Trimesh, camera: CameraModel, seed: int) -> None:
+        self.cell = Cell.default()
+        self.cell.set_object(mesh=mesh)
+        self.camera = camera
+        self.occluders = self.cell.fixture_mesh_object()
+        self.scene = RayScene(mesh, occluders=self.occluders)
+        self.coverage = Coverage(mesh, n_samples=20_000, seed=seed, camera=camera, scene=self.scene)
+        self.rng = np.random.default_rng(seed)
+        self.q = np.asarray(self.cell.q_home, dtype=float)
+        self.turntable_deg = 0.0
+        self.clouds: list[np.ndarray] = []
+        self.T_object_cameras: list[np.ndarray] = []
+
+    def cloud(self, n_points: int) -> np.ndarray:
+        if not self.clouds:
+            return np.zeros((0, 3))
+        cloud = np.concatenate(self.clouds)
+        return fixed_size(cloud, n_points, self.rng) if len(cloud) > n_points else cloud
+
+    def check(self, answer: dict) -> str:
+        """Why the returned motion must not be executed, or "" if it is safe on the true part."""
+        path = np.asarray(answer["joint_path"]["q"], dtype=float)
+        table = float(answer["turntable_deg"])
+        if not np.allclose(path[0], self.q, atol=1e-9):
+            return "path does not start at the current joints"
+        if not self.cell.is_valid(self.q, table):
+            return "the table turn collides with the true part"
+        if not self.cell.check_path(path, table):
+            return "path collides with the true part"
+        return ""
+
+    def follow_and_scan(self, answer: dict) -> float:
+        """Move along the path, turn the table, acquire; returns the newly covered percent."""
+        self.q = np.asarray(answer["joint_path"]["q"][-1], dtype=float)
+        self.turntable_deg = float(answer["turntable_deg"])
+        T_base_object = self.cell.T_base_object(self.turntable_deg)
+        T_object_camera = np.linalg.solve(T_base_object, self.cell.fk(self.q))
+        scan = acquire(self.scene, T_object_camera, camera=self.camera, rng=self.rng)
+        if len(scan.points):
+            self.clouds.append(np.asarray(scan.points, dtype=np.float32))
+        self.T_object_cameras.append(T_object_camera)
+        return float(self.coverage.update(T_object_camera))
+
+
+def run_motor(
+    client: httpx.Client,
+    motor_id: str,
+    mesh: trimesh.Trimesh,
+    out: Path,
+    args: argparse.Namespace,
+) -> MotorResult:
+    """The controller loop on one motor; returns its table rows and writes its PNG."""
+    camera = CameraModel.load().replace(binning=args.binning)
+    station = _Controller(mesh, camera, args.seed)
+    rows: list[ScanRow] = []
+    stopped = "max scans"
+    for scan in range(args.max_scans):
+        points = station.cloud(args.points)
+        request = {"points": points.tolist(), "frame": "object", "joints": station.q.tolist(),
+                   "turntable_deg": station.turntable_deg, "scans_done": scan}  # fmt: skip
+        if args.policy:
+            request["policy"] = args.policy
+        t0 = time.perf_counter()
+        response = client.post("/next-view", json=request)
+        latency_ms = 1e3 * (time.perf_counter() - t0)
+        if response.status_code != 200:
+            stopped = f"service refused ({response.status_code}): {response.json()['detail']}"
+            break
+        answer = response.json()
+        problem = station.check(answer)
+        if problem:
+            stopped = f"rejected: {problem}"
+            break
+        new_pct = station.follow_and_scan(answer)
+        rows.append(
+            ScanRow(
+                scan=scan + 1,
+                coverage_pct=station.coverage.percent,
+                new_pct=new_pct,
+                position_m=tuple(answer["camera_pose"]["position"]),
+                turntable_deg=station.turntable_deg,
+                path_s=float(answer["duration_s"]),
+                latency_ms=latency_ms,
+                server_ms=float(answer["timings_ms"]["total"]),
+                fallback=bool(answer["fallback_used"]),
+            )
+        )
+        if station.coverage.percent >= args.goal:
+            stopped = f"goal {args.goal:g} % reached"
+            break
+    png = render_coverage(
+        station.coverage,
+        station.T_object_cameras,
+        out / f"{motor_id}.png",
+        occluders=station.occluders,
+        title=f"vpp demo: {motor_id}",
+    )
+    return MotorResult(motor_id, rows, stopped, png)
+
+
+_HEADER = ("scan", "cov %", "new %", "camera x, y, z [m] (base)", "table deg", "path s",
+           "latency ms", "server ms", "fallback")  # fmt: skip
+
+
+def format_rows(rows: list[ScanRow]) -> str:
+    """The per-scan table as aligned plain text."""
+    cells = [_HEADER] + [
+        (
+            str(r.scan),
+            f"{r.coverage_pct:.1f}",
+            f"{r.new_pct:.1f}",
+            ", ".join(f"{v:+.3f}" for v in r.position_m),
+            f"{r.turntable_deg:.1f}",
+            f"{r.path_s:.2f}",
+            f"{r.latency_ms:.1f}",
+            f"{r.server_ms:.1f}",
+            "yes" if r.fallback else "no",
+        )
+        for r in rows
+    ]
+    widths = [max(len(row[i]) for row in cells) for i in range(len(_HEADER))]
+    lines = ["  ".join(c.rjust(w) for c, w in zip(row, widths, strict=True)) for row in cells]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="vpp", description="motorvpp: the end-to-end demo")
+    sub = p.add_subparsers(dest="command", required=True)
+    d = sub.add_parser("demo", help="play the cell controller against the simulated cell")
+    d.add_argument("--motors", type=Path, help="a motorgen output directory (default: generate)")
+    d.add_argument("--n-motors", type=int, default=2, help="motors to run (default 2)")
+    d.add_argument("--out", type=Path, default=Path("out/demo"), help="PNG folder (out/demo)")
+    d.add_argument("--policy", help="decision policy (default: the service's default)")
+    d.add_argument("--goal", type=float, default=90.0, help="coverage goal [%%] (default 90)")
+    d.add_argument("--max-scans", type=int, default=10, help="scans per motor (default 10)")
+    d.add_argument("--binning", type=int, default=8, help="scanner pixel binning (default 8)")
+    d.add_argument("--points", type=int, default=4096, help="points sent per request (4096)")
+    d.add_argument("--seed", type=int, default=0, help="seed of noise and downsampling")
+    return p
+
+
+def _check_args(args: argparse.Namespace, parser: argparse.ArgumentParser) -> None:
+    for name, low in (("n_motors", 1), ("max_scans", 1), ("binning", 1), ("points", 4)):
+        if getattr(args, name) < low:
+            parser.error(f"--{name.replace('_', '-')} = {getattr(args, name)} must be >= {low}")
+    if not 0.0 < args.goal <= 100.0:
+        parser.error(f"--goal = {args.goal} must be in (0, 100]")
+    if args.motors is not None and not args.motors.is_dir():
+        parser.error(f"--motors {args.motors} is not a directory")
+
+
+def _motors(args: argparse.Namespace, tmp: Path) -> list[tuple[str, Path]]:
+    if args.motors is None:
+        print(f"generating {args.n_motors} motors with motorgen into {tmp}")
+        return generate_motors(args.n_motors, tmp)
+    entries = MotorSet(args.motors, split="all").entries[: args.n_motors]
+    return [(e.motor_id, e.path) for e in entries]
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    _check_args(args, parser)
+    args.out.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix="vpp_demo_"))
+    service_args = ["--policy", args.policy] if args.policy else []
+    try:
+        motors = _motors(args, tmp)
+        print("starting the service ...")
+        with ServiceProcess(service_args, log_path=args.out / "service.log") as service:
+            print(f"service ready at {service.url}")
+            with httpx.Client(base_url=service.url, timeout=60.0) as client:
+                for motor_id, path in motors:
+                    result = run_motor(client, motor_id, _load_m(path), args.out, args)
+                    print(f"\n{motor_id}: {result.stopped}")
+                    print(format_rows(result.rows))
+                    print(f"picture: {result.png}")
+    except (MotorSetError, ServiceStartError) as exc:
+        parser.exit(2, f"vpp demo: error: {exc}\n")
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
