@@ -1,5 +1,8 @@
 """Scanner speed and reachable coverage on a generated motor.
 
+The machine is shared: CPU time per call (time.process_time) is printed beside wall time, and the
+minimum beside the median, since other processes inflate both.
+
 Prints: Embree rays per second per core (raw embreex vs trimesh's wrapper, same rays, same run),
 the time of one acquisition and one coverage update at 8x8 and 4x4 binning, and the best
 reachable coverage of the motor in a clamp-like fixture over a dense view sector.
@@ -72,28 +75,34 @@ def bench_step(
         scene = RayScene(mesh, clamp)
         cov = Coverage(mesh, N_SAMPLES, seed=0, occluders=clamp, camera=cam, scene=scene)
         rng = np.random.default_rng(0)
-        acq, upd, points = [], [], []
-        for view in views:
-            t0 = time.perf_counter()
-            scan = acquire(scene, view.T_object_camera, cam, rng)
-            t1 = time.perf_counter()
+        for view in views:  # warm-up: the allocator settles on the array sizes of this binning
+            acquire(scene, view.T_object_camera, cam, rng)
             cov.update(view.T_object_camera)
-            t2 = time.perf_counter()
-            acq.append(t1 - t0)
-            upd.append(t2 - t1)
+        cov.reset()
+        wall, cpu, points = [], [], []
+        for view in views:
+            w0, c0 = time.perf_counter(), time.process_time()
+            scan = acquire(scene, view.T_object_camera, cam, rng)
+            w1, c1 = time.perf_counter(), time.process_time()
+            cov.update(view.T_object_camera)
+            w2, c2 = time.perf_counter(), time.process_time()
+            wall.append((w1 - w0, w2 - w1))
+            cpu.append((c1 - c0, c2 - c1))
             points.append(len(scan.points))
-        step_ms = 1e3 * (np.array(acq) + np.array(upd))
-        acq_ms, upd_ms = 1e3 * np.median(acq), 1e3 * np.median(upd)
         print(
             f"binning {binning}x{binning} ({cam.grid_shape[1]}x{cam.grid_shape[0]} rays max), "
-            f"{len(views)} sector views, {N_SAMPLES} samples:"
+            f"{len(views)} sector views, {N_SAMPLES} samples,"
+            f" {np.median(points):.0f} points per scan,"
+            f" Psi after all views {cov.percent:.1f} %  (target <= {target_ms:.0f} ms per step)"
         )
-        print(
-            f"  acquire {acq_ms:5.2f} ms + coverage update {upd_ms:5.2f} ms"
-            f" = {np.median(step_ms):5.2f} ms median, {np.percentile(step_ms, 95):5.2f} ms p95"
-            f" (target <= {target_ms:.0f} ms); {np.median(points):.0f} points per scan;"
-            f" Psi after all views {cov.percent:.1f} %"
-        )
+        for label, times in (("wall", wall), ("CPU ", cpu)):
+            ms = 1e3 * np.array(times)
+            step = ms.sum(axis=1)
+            print(
+                f"  {label} acquire {np.median(ms[:, 0]):6.2f} ms + coverage update"
+                f" {np.median(ms[:, 1]):5.2f} ms = {np.median(step):6.2f} ms median,"
+                f" {np.percentile(step, 95):6.2f} ms p95, {step.min():6.2f} ms min"
+            )
         mask_ms = 1e3 * timed(lambda c=cov, v=views[0]: c.visible_mask(v.T_object_camera), 5)[0]
         print(f"  visible_mask (all samples, no mutation) {mask_ms:5.2f} ms")
 

@@ -178,7 +178,10 @@ class CameraModel:
 
     @cached_property
     def pixel_rays(self) -> np.ndarray:
-        """Unit ray directions through the binned pixel centres, camera frame, (rows, cols, 3)."""
+        """Unit ray directions through the binned pixel centres, camera frame, (rows, cols, 3).
+
+        float32, the precision Embree casts in (about 0.1 um at 1 m).
+        """
         rows, cols = self.grid_shape
         b = self.binning
         u = b * np.arange(cols) + (b - 1) / 2.0
@@ -188,7 +191,7 @@ class CameraModel:
             [(uu - self.cx_px) / self.fx_px, (vv - self.cy_px) / self.fy_px, np.ones_like(uu)],
             axis=-1,
         )
-        d /= np.linalg.norm(d, axis=-1, keepdims=True)
+        d = (d / np.linalg.norm(d, axis=-1, keepdims=True)).astype(np.float32)
         d.setflags(write=False)
         return d
 
