@@ -5,6 +5,7 @@ from agents.cell.config import DEFAULT_YAML, CellConfig, load_config
 from agents.cell.errors import CellConfigError, CellError, CellInputError
 from agents.cell.ik import UR10E_DH, ik_closed_form
 from agents.cell.object_body import ObjectBody
+from agents.cell.stand_in import stand_in_motor
 from agents.cell.views import LOOKAT_HEIGHT_M, T_turntable_view
 
 __all__ = [
@@ -22,4 +23,5 @@ __all__ = [
     "T_turntable_view",
     "ik_closed_form",
     "load_config",
+    "stand_in_motor",
 ]

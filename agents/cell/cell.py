@@ -17,7 +17,7 @@ from agents.cell.ik import expand_periodic, ik_closed_form, nearest_periodic
 from agents.cell.model import build_kinematics
 from agents.cell.object_body import ObjectBody
 from agents.cell.planner import JointPlanner, densify
-from agents.cell.timing import stop_and_go, time_optimal
+from agents.cell.timing import Trajectory, stop_and_go, time_optimal
 from agents.cell.transforms import rot_z
 
 
@@ -193,6 +193,13 @@ class Cell:
         """Names of the body groups in collision at q [rad], table angle [deg]."""
         return self._checker.colliding_groups(_as_q(q, "q"), np.deg2rad(turntable_deg))
 
+    def geometry_placements(
+        self, q: np.ndarray, turntable_deg: float
+    ) -> list[tuple[str, object, np.ndarray]]:
+        """(group, coal geometry, 4x4 T_base_geometry) of every collision body at q [rad] and
+        table angle [deg], for drawing and inspection."""
+        return self._checker.placements(_as_q(q, "q"), np.deg2rad(turntable_deg))
+
     def check_path(self, q_path: np.ndarray, turntable_deg: float) -> bool:
         """Dense re-check of a joint path: limits, and collision at most 1 deg per joint apart.
 
@@ -282,7 +289,7 @@ class Cell:
             time.perf_counter() - t0,
         )
 
-    def _timed(self, waypoints: np.ndarray, turntable_deg: float):
+    def _timed(self, waypoints: np.ndarray, turntable_deg: float) -> Trajectory:
         v, a, dt = self.velocity_limits, self.acceleration_limits, self.config.planner.sample_dt_s
         if len(waypoints) > 2:
             traj = time_optimal(waypoints, v, a, dt)

@@ -250,3 +250,16 @@ class CollisionChecker:
             if self._gd.collisionResults[k].isCollision():
                 out.append((self._groups[pair.first], self._groups[pair.second]))
         return out
+
+    def placements(
+        self, q: np.ndarray, turntable_rad: float
+    ) -> list[tuple[str, object, np.ndarray]]:
+        """(group, coal geometry, 4x4 T_base_geometry) of every body at q [rad], angle [rad]."""
+        self._q[:6] = q
+        self._q[6] = turntable_rad
+        pin.forwardKinematics(self._model, self._data, self._q)
+        pin.updateGeometryPlacements(self._model, self._data, self._gm, self._gd)
+        return [
+            (self._groups[k], obj.geometry, self._gd.oMg[k].homogeneous.copy())
+            for k, obj in enumerate(self._gm.geometryObjects)
+        ]

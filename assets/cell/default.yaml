@@ -50,8 +50,8 @@ collision:
   environment_margin: 0.010             # security margin of robot-vs-cell and robot-vs-object pairs
   cloud_margin: 0.015                   # inflation of the hull built from an observed point cloud
 planner:
-  solve_time_s: 1.0
+  solve_time_s: 0.5
   simplify_time_s: 0.05
-  attempts: 3
+  attempts: 2
   check_step_deg: 1.0                    # dense re-check: at most this per joint between checks
   sample_dt_s: 0.02                      # output sampling of the timed trajectory

@@ -35,7 +35,8 @@ def test_pickling_round_trip_gives_the_same_results(motor_cell):
 
 def test_point_cloud_body_survives_pickling():
     c = Cell.default()
-    c.set_object(points=np.random.default_rng(0).uniform(-0.05, 0.05, (100, 3)) + [0, 0, 0.06])
+    points = np.random.default_rng(0).uniform(-0.05, 0.05, (100, 3)) + np.array([0, 0, 0.06])
+    c.set_object(points=points)
     clone = pickle.loads(pickle.dumps(c))
     assert clone.object_body.is_hull and clone.object_body.margin_m == c.object_body.margin_m
 

@@ -4,9 +4,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from agents.cell import Cell, CellInputError
-
-from .conftest import stand_in_motor
+from agents.cell import Cell, CellInputError, stand_in_motor
 
 STATION = {"table", "turntable", "plate", "jaw", "object"}
 

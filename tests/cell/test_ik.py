@@ -1,7 +1,6 @@
 """Closed-form UR inverse kinematics against pinocchio forward kinematics."""
 
 import numpy as np
-import pinocchio as pin
 import pytest
 
 from agents.cell import ik_closed_form

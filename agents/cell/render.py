@@ -1,0 +1,111 @@
+"""A picture of the cell: station, robot at a configuration, camera frustum (matplotlib)."""
+
+from __future__ import annotations
+
+import io
+import os
+from pathlib import Path
+
+import coal
+import numpy as np
+import trimesh
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+from agents.cell.cell import Cell
+
+_COLOURS = {
+    "table": "#c8b89a",
+    "turntable": "#7f8c8d",
+    "plate": "#95a5a6",
+    "jaw": "#2c3e50",
+    "object": "#d35400",
+    "camera": "#2980b9",
+}
+FOV_DEG = (52.5, 44.9)  # Zivid 2+ M60, horizontal x vertical (reference/facts.md)
+
+
+def _mesh_of(geometry: object, cell: Cell) -> trimesh.Trimesh:
+    """A drawable mesh of a coal primitive (object bodies come from the cell's ObjectBody)."""
+    if isinstance(geometry, coal.Capsule):
+        return trimesh.creation.capsule(
+            height=2 * geometry.halfLength, radius=geometry.radius, count=[8, 8]
+        )
+    if isinstance(geometry, coal.Cylinder):
+        return trimesh.creation.cylinder(
+            radius=geometry.radius, height=2 * geometry.halfLength, sections=32
+        )
+    if isinstance(geometry, coal.Box):
+        return trimesh.creation.box(extents=2 * np.asarray(geometry.halfSide))
+    body = cell.object_body
+    if body.is_hull:
+        return trimesh.convex.convex_hull(body.vertices)
+    return trimesh.Trimesh(body.vertices, body.faces, process=False)
+
+
+def _frustum(ax: Axes, T_base_camera: np.ndarray, depth_m: float) -> None:
+    hx, hy = np.tan(np.deg2rad(np.array(FOV_DEG) / 2)) * depth_m
+    corners = np.array(
+        [[-hx, -hy, depth_m], [hx, -hy, depth_m], [hx, hy, depth_m], [-hx, hy, depth_m]]
+    )
+    c = (T_base_camera[:3, :3] @ corners.T).T + T_base_camera[:3, 3]
+    o = T_base_camera[:3, 3]
+    for p in c:
+        ax.plot(*np.stack([o, p]).T, color="#2980b9", lw=0.8)
+    ax.plot(*np.vstack([c, c[:1]]).T, color="#2980b9", lw=0.8)
+
+
+def render_cell(
+    cell: Cell, q: np.ndarray, turntable_deg: float, path: str | Path, frustum_m: float = 0.6
+) -> Path:
+    """Draw the cell at arm configuration q [rad] and table angle [deg] to a PNG (atomic write).
+
+    Args:
+        cell: the cell to draw.
+        q: (6,) arm configuration [rad].
+        turntable_deg: table angle [deg].
+        path: output PNG.
+        frustum_m: drawn frustum depth [m].
+
+    Returns:
+        The written path.
+    """
+    fig = Figure(figsize=(9, 7), dpi=110)
+    ax = fig.add_subplot(projection="3d")
+    for group, geometry, T in cell.geometry_placements(q, turntable_deg):
+        mesh = _mesh_of(geometry, cell).apply_transform(T)
+        colour = _COLOURS.get(group, "#e0e0e0")
+        alpha = 0.25 if group == "table" else 0.9
+        ax.add_collection3d(
+            Poly3DCollection(mesh.triangles, facecolors=colour, alpha=alpha, shade=True)
+        )
+    T_cam = cell.fk(q)
+    _frustum(ax, T_cam, frustum_m)
+    for T, name in ((np.eye(4), "base"), (cell.T_base_turntable, "turntable"), (T_cam, "camera")):
+        for k, colour in enumerate("rgb"):
+            ax.plot(*np.stack([T[:3, 3], T[:3, 3] + 0.15 * T[:3, k]]).T, color=colour, lw=2)
+        ax.text(*T[:3, 3], name, fontsize=8)
+    ax.set(
+        xlim=(-0.4, 1.3),
+        ylim=(-0.85, 0.85),
+        zlim=(-0.05, 1.2),
+        xlabel="x [m]",
+        ylabel="y [m]",
+        zlabel="z [m]",
+    )
+    ax.set_box_aspect((1.7, 1.7, 1.25))
+    ax.view_init(elev=25, azim=-130)
+    q_deg = np.round(np.rad2deg(q)).astype(int)
+    ax.set_title(
+        f"UR10e inspection cell, table {turntable_deg:.0f} deg, q = {q_deg} deg",
+        fontsize=9,
+    )
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    partial = path.with_name(f".{path.name}.{os.getpid()}.partial")
+    partial.write_bytes(buffer.getvalue())
+    os.replace(partial, path)
+    return path
