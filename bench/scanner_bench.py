@@ -50,21 +50,24 @@ def bench_rays(mesh: trimesh.Trimesh, views: list, camera: CameraModel) -> None:
     T = views[len(views) // 2].T_object_camera
     rays = camera.replace(binning=2).pixel_rays.reshape(-1, 3) @ T[:3, :3].T
     origins = np.broadcast_to(T[:3, 3], rays.shape)
-    hit = scene.first_hits(T[:3, 3], rays).on_object.mean()
-    raw_wall, raw_cpu = timed(lambda: scene.first_hits(T[:3, 3], rays), 5)
+    on_object = scene.first_hits(T[:3, 3], rays).on_object
     wrapper = trimesh.ray.ray_pyembree.RayMeshIntersector(mesh)
-    wrapper.intersects_first(origins, rays)  # builds its BVH
-    tm_wall, _ = timed(lambda: wrapper.intersects_first(origins, rays), 3)
-    n = len(rays)
-    print(f"rays: {n} per cast (2x2 binning, full frame, {100 * hit:.0f} % hit the motor)")
-    print(
-        f"  raw embreex      {n / raw_wall / 1e6:6.2f} M rays/s wall,"
-        f" {n / raw_cpu / 1e6:6.2f} M per CPU second"
-    )
-    print(
-        f"  trimesh wrapper  {n / tm_wall / 1e6:6.2f} M rays/s wall"
-        f" ({tm_wall / raw_wall:.1f}x the raw time)"
-    )
+    for label, sel in (("full frame", slice(None)), ("rays that hit the motor", on_object)):
+        d = np.ascontiguousarray(rays[sel])
+        o = np.ascontiguousarray(origins[sel])
+        raw_wall, raw_cpu = timed(lambda d=d: scene.first_hits(T[:3, 3], d), 5)
+        wrapper.intersects_first(o, d)  # builds its BVH on the first call
+        tm_wall, tm_cpu = timed(lambda o=o, d=d: wrapper.intersects_first(o, d), 3)
+        n = len(d)
+        print(f"rays: {label}, {n} rays (2x2 binning), {100 * on_object[sel].mean():.0f} % hits")
+        print(
+            f"  raw embreex      {n / raw_wall / 1e6:6.2f} M rays/s wall,"
+            f" {n / raw_cpu / 1e6:6.2f} M per CPU second"
+        )
+        print(
+            f"  trimesh wrapper  {n / tm_wall / 1e6:6.2f} M rays/s wall,"
+            f" {n / tm_cpu / 1e6:6.2f} M per CPU second ({tm_cpu / raw_cpu:.1f}x the raw CPU time)"
+        )
 
 
 def bench_step(

@@ -53,7 +53,9 @@ def acquire(
     p_cam_o, _ = camera_and_projector_origins(T, camera)
 
     rays_camera = _rays_towards_object(scene, camera, T)
-    d_object = rays_camera @ T[:3, :3].T.astype(np.float32)
+    # einsum, not matmul: BLAS would spawn threads for an (N, 3) x (3, 3) product, and their
+    # busy-waiting costs more than the product on a shared machine.
+    d_object = np.einsum("ij,kj->ik", rays_camera, T[:3, :3].astype(np.float32))
     hits = scene.first_hits(p_cam_o, d_object)
     on = np.flatnonzero(hits.on_object)
     d_object = d_object[on]

@@ -58,7 +58,7 @@ def visible(
     """
     T = np.asarray(T_object_camera, dtype=float)
     p_cam_o, p_proj_o = camera_and_projector_origins(T, camera)
-    p_camera = (p_object - p_cam_o) @ T[:3, :3]
+    p_camera = np.einsum("ij,jk->ik", p_object - p_cam_o, T[:3, :3])  # einsum: no BLAS threads
     z = p_camera[:, 2]
     mask = (z >= camera.min_distance_m) & (z <= camera.max_distance_m)
     idx = np.flatnonzero(mask)
