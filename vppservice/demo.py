@@ -32,7 +32,7 @@ from agents.scanner import CameraModel, Coverage, RayScene, acquire, fixed_size
 from agents.scanner.render import render_coverage
 from vppservice.server import ServiceProcess, ServiceStartError
 
-__all__ = ["ScanRow", "build_parser", "generate_motors", "main", "run_motor"]
+__all__ = ["ScanRow", "SimulatedStation", "build_parser", "generate_motors", "main", "run_motor"]
 
 
 class ScanRow(NamedTuple):
@@ -77,8 +77,14 @@ def _load_m(path: Path) -> trimesh.Trimesh:
     return mesh
 
 
-class _Controller:
-    """The simulated station: the true part, the scanner, and what has been measured."""
+class SimulatedStation:
+    """The simulated station: the true part, the scanner, and what has been measured.
+
+    Args:
+        mesh: the true part in the object frame [m].
+        camera: the scanner model.
+        seed: seed of the depth noise and of the cloud downsampling.
+    """
 
     def __init__(self, mesh: trimesh.Trimesh, camera: CameraModel, seed: int) -> None:
         self.cell = Cell.default()
@@ -93,7 +99,17 @@ class _Controller:
         self.clouds: list[np.ndarray] = []
         self.T_object_cameras: list[np.ndarray] = []
 
+    @classmethod
+    def generated(cls, motor_seed: int, camera: CameraModel, seed: int = 0) -> SimulatedStation:
+        """A station holding the motorgen motor of ``motor_seed`` (scaled to metres)."""
+        import motorgen
+
+        mesh = motorgen.build(motorgen.sample(seed=motor_seed))
+        mesh.apply_scale(MM_TO_M)
+        return cls(mesh, camera, seed)
+
     def cloud(self, n_points: int) -> np.ndarray:
+        """The cumulative measured cloud (object frame [m]), downsampled to at most n_points."""
         if not self.clouds:
             return np.zeros((0, 3))
         cloud = np.concatenate(self.clouds)
@@ -113,8 +129,12 @@ class _Controller:
 
     def follow_and_scan(self, answer: dict) -> float:
         """Move along the path, turn the table, acquire; returns the newly covered percent."""
-        self.q = np.asarray(answer["joint_path"]["q"][-1], dtype=float)
-        self.turntable_deg = float(answer["turntable_deg"])
+        return self.scan(answer["joint_path"]["q"][-1], float(answer["turntable_deg"]))
+
+    def scan(self, q: np.ndarray, turntable_deg: float) -> float:
+        """Acquire with the arm at q [rad], the table at turntable_deg [deg]; new coverage [%]."""
+        self.q = np.asarray(q, dtype=float)
+        self.turntable_deg = float(turntable_deg)
         T_base_object = self.cell.T_base_object(self.turntable_deg)
         T_object_camera = np.linalg.solve(T_base_object, self.cell.fk(self.q))
         scan = acquire(self.scene, T_object_camera, camera=self.camera, rng=self.rng)
@@ -133,7 +153,7 @@ def run_motor(
 ) -> MotorResult:
     """The controller loop on one motor; returns its table rows and writes its PNG."""
     camera = CameraModel.load().replace(binning=args.binning)
-    station = _Controller(mesh, camera, args.seed)
+    station = SimulatedStation(mesh, camera, args.seed)
     rows: list[ScanRow] = []
     stopped = "max scans"
     for scan in range(args.max_scans):

@@ -1,0 +1,86 @@
+"""End to end against a real uvicorn process: paths, poses, PLY, fallback, concurrency."""
+
+from __future__ import annotations
+
+from concurrent.futures import ThreadPoolExecutor
+
+import httpx
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from agents.cell import Cell
+from vppservice.ply import write_ply_points
+
+
+def _post(live, payload: dict) -> httpx.Response:
+    return httpx.post(f"{live.url}/next-view", json=payload, timeout=60.0)
+
+
+def _without_timings(answer: dict) -> dict:
+    return {k: v for k, v in answer.items() if k != "timings_ms"}
+
+
+def test_health_is_ready_and_lists_the_default_policy(live):
+    health = httpx.get(f"{live.url}/health").json()
+    assert health["status"] == "ready" and health["default_policy"] in health["policies"]
+    names = [p["name"] for p in httpx.get(f"{live.url}/policies").json()]
+    assert "heuristic" in names
+    assert httpx.get(f"{live.url}/docs").status_code == 200
+
+
+def test_path_starts_at_the_joints_and_ends_where_the_camera_pose_says(live, request_json, cloud):
+    response = _post(live, request_json)
+    assert response.status_code == 200, response.text
+    answer = response.json()
+    q = np.asarray(answer["joint_path"]["q"])
+    t = np.asarray(answer["joint_path"]["t"])
+    cell = Cell.default()
+    assert np.allclose(q[0], request_json["joints"], atol=1e-12)
+    assert np.allclose(q[-1], answer["joint_target"], atol=1e-12)
+    T = cell.fk(q[-1])
+    pose = answer["camera_pose"]
+    assert pose["frame"] == "base"
+    assert np.linalg.norm(T[:3, 3] - pose["position"]) <= 1e-3
+    R = Rotation.from_quat(pose["quaternion_xyzw"])
+    assert np.degrees((R.inv() * Rotation.from_matrix(T[:3, :3])).magnitude()) <= 0.1
+    assert np.all(q >= cell.lower) and np.all(q <= cell.upper)
+    assert t[0] == 0.0 and np.all(np.diff(t) > 0) and answer["duration_s"] == t[-1]
+    cell.set_object(points=cloud.astype(float))
+    assert cell.check_path(q, answer["turntable_deg"])
+    assert set(answer["timings_ms"]) >= {"encode", "policy", "ik", "collision", "plan", "total"}
+
+
+def test_a_ply_body_gives_the_same_answer_as_json(live, request_json, cloud):
+    params = {"joints": ",".join(repr(v) for v in request_json["joints"]),
+              "turntable_deg": request_json["turntable_deg"], "scans_done": 1}  # fmt: skip
+    ply = httpx.post(f"{live.url}/next-view", content=write_ply_points(cloud), params=params,
+                     headers={"Content-Type": "application/octet-stream"}, timeout=60.0)  # fmt: skip
+    js = _post(live, request_json)
+    assert ply.status_code == 200 and js.status_code == 200, (ply.text, js.text)
+    assert _without_timings(ply.json()) == _without_timings(js.json())
+
+
+def test_fallback_is_used_when_the_policys_pose_is_inside_the_observed_body(live, cloud):
+    # A blob of points around where the heuristic's first camera would be (its centre solves
+    # z_c = z_top / 2 + r cos 45 deg for z_top = z_c + 0.2): the body built from the cloud then
+    # swallows that pose, and the service must pick a reachable neighbour.
+    rng = np.random.default_rng(1)
+    u = rng.normal(size=(200, 3))
+    blob = np.array([0.0, 0.424, 1.048]) + 0.2 * u / np.linalg.norm(u, axis=1, keepdims=True)
+    cell = Cell.default()
+    payload = {"points": np.concatenate([cloud, blob]).tolist(), "joints": cell.q_home.tolist(),
+               "turntable_deg": 0.0, "scans_done": 0}  # fmt: skip
+    response = _post(live, payload)
+    assert response.status_code == 200, response.text
+    answer = response.json()
+    assert answer["fallback_used"] and answer["candidates_tried"] > 1
+    cell.set_object(points=np.asarray(payload["points"]))
+    assert cell.check_path(np.asarray(answer["joint_path"]["q"]), answer["turntable_deg"])
+
+
+def test_concurrent_requests_all_succeed_with_the_same_answer(live, request_json):
+    with ThreadPoolExecutor(8) as pool:
+        responses = list(pool.map(lambda _: _post(live, request_json), range(16)))
+    assert [r.status_code for r in responses] == [200] * 16
+    answers = {str(_without_timings(r.json())) for r in responses}
+    assert len(answers) == 1
