@@ -62,23 +62,14 @@ class RayScene:
         if occluders is not None and len(occluders.faces):
             faces.append(np.asarray(occluders.faces) + len(mesh.vertices))
             vertices.append(np.asarray(occluders.vertices))
-        all_vertices = np.concatenate(vertices)
-        all_faces = np.concatenate(faces)
         self._scene = rtcore_scene.EmbreeScene()
         # One geometry, object faces first: a primitive id >= n_object_faces is an occluder.
         mesh_construction.TriangleMesh(
             self._scene,
-            np.ascontiguousarray(all_vertices, dtype=np.float32),
-            np.ascontiguousarray(all_faces, dtype=np.int32),
+            np.ascontiguousarray(np.concatenate(vertices), dtype=np.float32),
+            np.ascontiguousarray(np.concatenate(faces), dtype=np.int32),
         )
-        # Per-triangle planes (unit normal n, offset n . v0) give hit distances in float64
-        # without asking Embree for its bulky per-ray outputs.
-        triangles = trimesh.Trimesh(all_vertices, all_faces, process=False)
-        self._plane_normals = np.asarray(triangles.face_normals, dtype=float)
-        self._plane_offsets = np.einsum(
-            "ij,ij->i", self._plane_normals, all_vertices[all_faces[:, 0]]
-        )
-        self.face_normals = self._plane_normals[: self.n_object_faces]
+        self.face_normals = np.asarray(mesh.face_normals, dtype=float)
 
     def first_hits(self, origins: np.ndarray, directions: np.ndarray) -> Hits:
         """Cast rays and report their first hits.
@@ -91,18 +82,10 @@ class RayScene:
             The first hits.
         """
         d = np.ascontiguousarray(directions, dtype=np.float32)
-        o = _origins(origins, len(d))
-        prim = self._scene.run(o, d)
-        hit = np.flatnonzero(prim >= 0)
-        t_m = np.full(len(d), np.inf)
-        if len(hit):
-            p_origin = np.asarray(origins, dtype=float)
-            p_origin = p_origin[hit] if p_origin.ndim == 2 else p_origin
-            n = self._plane_normals[prim[hit]]
-            d_hit = np.asarray(directions, dtype=float)[hit]
-            t_m[hit] = (self._plane_offsets[prim[hit]] - np.sum(n * p_origin, axis=1)) / np.sum(
-                n * d_hit, axis=1
-            )
+        out = self._scene.run(_origins(origins, len(d)), d, output=1)
+        prim = out["primID"]
+        t_m = out["tfar"].astype(float)
+        t_m[prim < 0] = np.inf
         on_object = (prim >= 0) & (prim < self.n_object_faces)
         return Hits(t_m=t_m, face_ids=np.where(on_object, prim, -1), on_object=on_object)
 
