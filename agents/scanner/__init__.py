@@ -6,6 +6,7 @@ Meshes are in metres, in the object frame; `T_object_camera` is the camera's opt
 
 from agents.scanner.acquire import Scan, acquire
 from agents.scanner.camera import DEFAULT_CAMERA, CameraModel
+from agents.scanner.clamp import ClampConfig, clamp_occluder
 from agents.scanner.cloud import accumulate, fixed_size, voxel_downsample
 from agents.scanner.coverage import Coverage
 from agents.scanner.errors import (
@@ -15,6 +16,7 @@ from agents.scanner.errors import (
     ScannerError,
 )
 from agents.scanner.raycast import Hits, RayScene, embree_available, require_embree
+from agents.scanner.reachable import ReachableCoverage, SectorGrid, best_reachable_coverage
 from agents.scanner.views import SectorView, T_turntable_camera, look_at, rot_z, sector_views
 from agents.scanner.visibility import visible
 
@@ -22,17 +24,22 @@ __all__ = [
     "DEFAULT_CAMERA",
     "CameraConfigError",
     "CameraModel",
+    "ClampConfig",
     "Coverage",
     "EmbreeMissingError",
     "EmptyCloudError",
     "Hits",
     "RayScene",
+    "ReachableCoverage",
     "Scan",
     "ScannerError",
+    "SectorGrid",
     "SectorView",
     "T_turntable_camera",
     "accumulate",
     "acquire",
+    "best_reachable_coverage",
+    "clamp_occluder",
     "embree_available",
     "fixed_size",
     "look_at",
