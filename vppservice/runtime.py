@@ -150,7 +150,9 @@ class RuntimeLoader:
         self._thread = threading.Thread(target=self._load, name="vpp-load", daemon=True)
 
     def start(self) -> None:
-        self._thread.start()
+        """Start loading (once: later calls, e.g. a second lifespan startup, do nothing)."""
+        if self._thread.ident is None:
+            self._thread.start()
 
     def _load(self) -> None:
         try:
