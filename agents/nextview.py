@@ -50,6 +50,7 @@ __all__ = [
     "NextViewError",
     "NoReachableViewError",
     "PolicyMismatchError",
+    "T_base_camera_of",
     "UnknownPolicyError",
     "decide",
     "discover_policies",

@@ -53,8 +53,13 @@ def test_path_starts_at_the_joints_and_ends_where_the_camera_pose_says(live, req
 def test_a_ply_body_gives_the_same_answer_as_json(live, request_json, cloud):
     params = {"joints": ",".join(repr(v) for v in request_json["joints"]),
               "turntable_deg": request_json["turntable_deg"], "scans_done": 1}  # fmt: skip
-    ply = httpx.post(f"{live.url}/next-view", content=write_ply_points(cloud), params=params,
-                     headers={"Content-Type": "application/octet-stream"}, timeout=60.0)  # fmt: skip
+    ply = httpx.post(
+        f"{live.url}/next-view",
+        content=write_ply_points(cloud),
+        params=params,
+        headers={"Content-Type": "application/octet-stream"},
+        timeout=60.0,
+    )
     js = _post(live, request_json)
     assert ply.status_code == 200 and js.status_code == 200, (ply.text, js.text)
     assert _without_timings(ply.json()) == _without_timings(js.json())
