@@ -89,15 +89,19 @@ class SetCoverPlanner:
 
 
 def _greedy_cover(masks: list[np.ndarray], covered: np.ndarray, env: InspectEnv) -> list[int]:
-    """Indices of views picked by marginal gain (samples are equal-area, so counts are areas)."""
+    """Indices of views picked by marginal gain on the samples that count towards the goal.
+
+    Samples are equal-area, so counts are areas.
+    """
     if not masks:
         return []
-    stack = np.stack(masks)
-    covered = covered.copy()
-    goal = env.config.goal_pct / 100.0 * covered.size
+    counted = env.counted_samples()
+    stack = np.stack(masks) & counted
+    covered = covered & counted
+    goal = env.config.goal_pct / 100.0 * np.count_nonzero(counted)
     picked: list[int] = []
-    while len(picked) < env.config.max_steps and covered.sum() < goal:
-        gains = (stack & ~covered).sum(axis=1)
+    while len(picked) < env.config.max_steps and np.count_nonzero(covered) < goal:
+        gains = np.count_nonzero(stack & ~covered, axis=1)
         best = int(np.argmax(gains))
         if gains[best] == 0:
             break

@@ -13,12 +13,16 @@ import trimesh
 
 from agents.cell import Cell
 from agents.env.actions import MAPPERS, View, ViewRanges
+from agents.env.ceiling import coverable_mask
 from agents.env.motors import MotorSet
-from agents.env.observation import OBS_CLIP, encode_cloud
+from agents.env.observation import OBS_CLIP, encode_cloud, p_object_centre
 from agents.env.rewards import REWARDS, RewardInput
 from agents.scanner import CameraModel, Coverage, RayScene, acquire
 
-__all__ = ["EnvConfig", "InspectEnv"]
+__all__ = ["GOAL_BASES", "EnvConfig", "InspectEnv"]
+
+# what Psi is measured against: the part's whole surface, or the surface the sector can see at all
+GOAL_BASES = ("coverable", "surface")
 
 
 @dataclass(frozen=True)
@@ -35,9 +39,10 @@ class EnvConfig:
     plan_paths: bool = False
     scanner: str = "zivid2plus_m60"
     binning: int = 8
-    n_samples: int = 20_000
+    n_samples: int = 10_000
     depth_noise: bool = True
     cell_yaml: str | None = None
+    goal_basis: str = "coverable"
 
     def __post_init__(self) -> None:
         if self.action_type not in MAPPERS:
@@ -47,6 +52,8 @@ class EnvConfig:
         for name, low in (("n_points", 1), ("max_steps", 1), ("binning", 1), ("n_samples", 100)):
             if int(getattr(self, name)) < low:
                 raise ValueError(f"{name} = {getattr(self, name)} must be >= {low}")
+        if self.goal_basis not in GOAL_BASES:
+            raise ValueError(f"goal_basis {self.goal_basis!r} must be one of {GOAL_BASES}")
         if not 0.0 < self.goal_pct <= 100.0:
             raise ValueError(f"goal_pct = {self.goal_pct} must be in (0, 100]")
 
@@ -59,21 +66,39 @@ class _Move(NamedTuple):
 
 
 class _MotorAssets:
-    """Per-motor caches: the BVH for ray casting, the coverage samples, the collision body."""
+    """Per-motor caches: the BVH for ray casting, coverage samples and ceiling, collision body."""
 
     def __init__(
-        self, mesh: trimesh.Trimesh, cell: Cell, camera: CameraModel, cfg: EnvConfig, seed: int
+        self,
+        mesh: trimesh.Trimesh,
+        cell: Cell,
+        camera: CameraModel,
+        cfg: EnvConfig,
+        seed: int,
+        ceiling_dir: Path | None,
     ) -> None:
         cell.set_object(mesh=mesh)
         self.body = cell.object_body
-        occluders = cell.fixture_mesh_object()
+        fixture = cell.fixture_mesh_object()
         self.mesh = mesh
-        self.scene = RayScene(mesh, occluders=occluders)
+        self.scene = RayScene(mesh, occluders=fixture)
         self.coverage = Coverage(
             mesh, n_samples=cfg.n_samples, seed=seed, camera=camera, scene=self.scene
         )
-        lo, hi = mesh.bounds
-        self.p_object_centre = np.array([0.0, 0.0, 0.5 * (lo[2] + hi[2])])
+        self.p_object_centre = p_object_centre(mesh.vertices)
+        T_turntable_object0 = np.linalg.solve(cell.T_base_turntable, cell.T_base_object(0.0))
+        self.p_turntable_lookat = (T_turntable_object0 @ np.append(self.p_object_centre, 1.0))[:3]
+        self.coverable = coverable_mask(
+            self.coverage, fixture, T_turntable_object0, self.p_turntable_lookat, ceiling_dir
+        )
+        self.n_coverable = max(int(np.count_nonzero(self.coverable)), 1)
+
+    def psi(self, basis: str) -> float:
+        """Coverage [%] against the whole surface or against the coverable ceiling."""
+        if basis == "surface":
+            return self.coverage.percent
+        hit = np.count_nonzero(self.coverage.covered & self.coverable)
+        return 100.0 * hit / self.n_coverable
 
 
 class InspectEnv(gym.Env):
@@ -168,29 +193,28 @@ class InspectEnv(gym.Env):
             raise RuntimeError("call reset() before step()")
         t0 = time.perf_counter()
         view = self.mapper.to_view(action, self.ranges)
-        psi_prev = self.assets.coverage.percent
+        psi_prev = self.psi
         moved = self._move_to(view)
-        new_pct = 0.0
         if moved.ok:
-            new_pct = self._scan(view)
+            self._scan(view)
         else:
             self.unreachable += 1
         self.steps += 1
-        psi = self.assets.coverage.percent
-        terminated = psi >= self.config.goal_pct
+        psi = self.psi
+        terminated = bool(psi >= self.config.goal_pct)
         truncated = not terminated and self.steps >= self.config.max_steps
         reward = self.reward_fn(
             RewardInput(psi_prev, psi, self.scans, terminated or truncated, self.config.goal_pct)
         )
         self.last_step_time_s = time.perf_counter() - t0
-        info = self._info(moved.ok, moved.reason, new_pct)
+        info = self._info(moved.ok, moved.reason, psi - psi_prev)
         return self._observation(), float(reward), terminated, truncated, info
 
     # --- the parts of a step -------------------------------------------------------------------
 
     def T_base_camera(self, view: View) -> np.ndarray:
         """The camera pose a view asks for, in the robot base frame."""
-        return self.cell.T_base_turntable @ view.T_turntable_camera(self._p_turntable_lookat())
+        return self.cell.T_base_turntable @ view.T_turntable_camera(self.assets.p_turntable_lookat)
 
     def T_object_camera(self, view: View) -> np.ndarray:
         """The camera pose a view asks for, in the object frame at the view's table angle."""
@@ -227,16 +251,27 @@ class InspectEnv(gym.Env):
         self.path_duration_s += duration
         return _Move(True, "ok")
 
-    def _scan(self, view: View) -> float:
+    def _scan(self, view: View) -> None:
         T_object_camera = self.T_object_camera(view)
         noise_rng = self.np_random if self.config.depth_noise else None
         scan = acquire(self.assets.scene, T_object_camera, camera=self.camera, rng=noise_rng)
         if len(scan.points):
             self._clouds.append(np.asarray(scan.points, dtype=np.float32))
         self.scans += 1
-        return float(self.assets.coverage.update(T_object_camera))
+        self.assets.coverage.update(T_object_camera)
 
     # --- state ---------------------------------------------------------------------------------
+
+    @property
+    def psi(self) -> float:
+        """Coverage Psi [%] on the goal basis (what rewards and termination use)."""
+        return self.assets.psi(self.config.goal_basis)
+
+    def counted_samples(self) -> np.ndarray:
+        """Coverage samples that count towards the goal (all, or the coverable ones)."""
+        if self.config.goal_basis == "surface":
+            return np.ones(self.assets.coverage.n_samples, dtype=bool)
+        return self.assets.coverable
 
     @property
     def assets(self) -> _MotorAssets:
@@ -258,10 +293,15 @@ class InspectEnv(gym.Env):
         if index not in self._assets:
             entry = self.motors.entries[index]
             self._assets[index] = _MotorAssets(
-                self.motors.mesh(index), self.cell, self.camera, self.config, seed=entry.seed
+                self.motors.mesh(index),
+                self.cell,
+                self.camera,
+                self.config,
+                seed=entry.seed,
+                ceiling_dir=self.motors.directory / ".ceiling",
             )
         self._motor_index = index
-        self.cell.set_object(body=self.assets.body)
+        self.cell.set_body(self.assets.body)
 
     def _clear_episode(self) -> None:
         self.q = np.asarray(self.cell.q_home, dtype=np.float64)
@@ -287,7 +327,10 @@ class InspectEnv(gym.Env):
 
     def _info(self, reachable: bool, reason: str, new_pct: float) -> dict[str, Any]:
         return {
-            "coverage": float(self.assets.coverage.percent),
+            "coverage": float(self.psi),
+            "coverage_surface": float(self.assets.psi("surface")),
+            "coverage_coverable": float(self.assets.psi("coverable")),
+            "ceiling_pct": 100.0 * self.assets.n_coverable / self.assets.coverage.n_samples,
             "new_coverage": float(new_pct),
             "scans": self.scans,
             "steps": self.steps,

@@ -18,10 +18,32 @@ import numpy as np
 
 from agents.scanner import fixed_size
 
-__all__ = ["OBS_CLIP", "OBS_SCALE_M", "encode_cloud"]
+__all__ = ["NOMINAL_HEIGHT_M", "OBS_CLIP", "OBS_SCALE_M", "encode_cloud", "p_object_centre"]
 
 OBS_SCALE_M = 0.2  # half the length of a large starter motor [m]
 OBS_CLIP = 2.0
+# Height of a part [m] assumed before anything is seen (the first request has an empty cloud):
+# the generated starter motors stand 0.147-0.174 m tall (motorgen seeds 0-7).
+NOMINAL_HEIGHT_M = 0.16
+
+
+def p_object_centre(points_object: np.ndarray) -> np.ndarray:
+    """The look-at centre of a part in the object frame: (0, 0, z_top / 2) [m].
+
+    The object frame puts z = 0 at the part's lowest point (it rests in the clamp) and x, y = 0 on
+    its axis' centre, so the centre needs only the top, which every view from above sees first:
+    the simulation passes the mesh's vertices, the service the observed cloud. The same formula on
+    both sides keeps the policy's look-at and normalisation identical in training and production.
+
+    Args:
+        points_object: (M, 3) points in the object frame [m]; with M = 0 the nominal height is used.
+
+    Returns:
+        (3,) centre [m].
+    """
+    points = np.asarray(points_object, dtype=np.float64).reshape(-1, 3)
+    z_top = float(points[:, 2].max()) if len(points) else NOMINAL_HEIGHT_M
+    return np.array([0.0, 0.0, 0.5 * z_top])
 
 
 def encode_cloud(

@@ -1,0 +1,76 @@
+"""Environment steps per second on one core, planning off (training) and on (evaluation).
+
+Targets (issue 5): >= 50 steps/s with planning off, >= 10 with planning on. Also prints where a
+step's time goes (reach, scan, coverage) for a reachable view, to see what to optimise.
+Run: ``.venv/bin/python bench/env_bench.py [--steps 300]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+from agents.env import InspectEnv, View  # noqa: E402
+from agents.scanner import acquire  # noqa: E402
+
+
+def steps_per_s(env: InspectEnv, n_steps: int, seed: int) -> tuple[float, float]:
+    """(steps/s, fraction of reachable picks) over uniform random actions."""
+    rng = np.random.default_rng(seed)
+    env.reset(seed=seed)
+    reachable = 0
+    t0 = time.perf_counter()
+    for _ in range(n_steps):
+        _, _, terminated, truncated, info = env.step(rng.uniform(-1, 1, 4).astype(np.float32))
+        reachable += info["reachable"]
+        if terminated or truncated:
+            env.reset()
+    return n_steps / (time.perf_counter() - t0), reachable / n_steps
+
+
+def stage_times_ms(env: InspectEnv, repeats: int = 50) -> dict[str, float]:
+    env.reset(seed=0)
+    view = View(90.0, 45.0, 0.6, 30.0)
+    T_base_camera = env.T_base_camera(view)
+    T_object_camera = env.T_object_camera(view)
+    stages = {
+        "reach (IK + collision)": lambda: env.cell.reach(T_base_camera, 30.0, env.q),
+        "acquire (ray cast)": lambda: acquire(env.assets.scene, T_object_camera, env.camera),
+        "coverage update": lambda: (env.assets.coverage.reset(),
+                                    env.assets.coverage.update(T_object_camera)),
+        "observation": env._observation,
+    }
+    out = {}
+    for name, fn in stages.items():
+        fn()
+        t0 = time.perf_counter()
+        for _ in range(repeats):
+            fn()
+        out[name] = 1e3 * (time.perf_counter() - t0) / repeats
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, default=300)
+    parser.add_argument("--motors", default=None)
+    args = parser.parse_args()
+    kwargs = {"motors": args.motors, "split": "all", "n_points": 256}
+    fast = InspectEnv(**kwargs, plan_paths=False)
+    for name, ms in stage_times_ms(fast).items():
+        print(f"{name:28s} {ms:8.2f} ms")
+    rate, frac = steps_per_s(fast, args.steps, seed=1)
+    print(f"planning off: {rate:7.1f} steps/s (target >= 50), reachable picks {100 * frac:.0f} %")
+    planned = InspectEnv(**kwargs, plan_paths=True)
+    rate_p, frac_p = steps_per_s(planned, max(args.steps // 3, 30), seed=1)
+    print(f"planning on:  {rate_p:7.1f} steps/s (target >= 10), reachable picks {100 * frac_p:.0f} %")
+    print(f"ratio off/on: {rate / rate_p:.1f}")
+
+
+if __name__ == "__main__":
+    main()
