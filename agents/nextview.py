@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING, NamedTuple, Protocol
 
 import numpy as np
 import yaml
+from scipy.spatial import ConvexHull, QhullError
 
 from agents.baselines.heuristic import HeuristicPlanner
 from agents.env.actions import MAPPERS, ActionMapper, View, ViewRanges
@@ -52,6 +53,7 @@ __all__ = [
     "PolicyMismatchError",
     "T_base_camera_of",
     "UnknownPolicyError",
+    "body_points",
     "decide",
     "discover_policies",
     "envelope_points",
@@ -131,6 +133,29 @@ def envelope_points(half_extents_m: tuple[float, float, float] = NOMINAL_ENVELOP
     return np.array([[x, y, z] for x in (-hx, hx) for y in (-hy, hy) for z in (0.0, hz)])
 
 
+def body_points(points_object: np.ndarray) -> np.ndarray:
+    """The points the object's collision body is the hull of: the cloud's hull vertices.
+
+    The convex hull of the hull's vertices (and of their drop to the seat, which the cell adds)
+    is the hull of the whole cloud, and coal builds it from ~100 vertices much faster than from
+    thousands of points. A cloud with fewer than 4 points, or a flat one, spans no volume: the
+    nominal envelope stands in for the first, the raw points for the second.
+
+    Args:
+        points_object: (M, 3) observed points in the object frame [m].
+
+    Returns:
+        (K, 3) float64 points [m].
+    """
+    pts = np.asarray(points_object, dtype=np.float64).reshape(-1, 3)
+    if len(pts) < MIN_BODY_POINTS:
+        return envelope_points()
+    try:
+        return pts[ConvexHull(pts).vertices]
+    except QhullError:
+        return pts
+
+
 # --- decision policies ---------------------------------------------------------------------------
 
 
@@ -141,7 +166,7 @@ class DecisionPolicy(Protocol):
         name: registry name.
         kind: "learned" or "heuristic".
         action_types: the action variants it can output.
-        n_points: rows of the observation it reads.
+        n_points: rows of the observation it reads (0: none, the observation is not built).
     """
 
     name: str
@@ -149,8 +174,10 @@ class DecisionPolicy(Protocol):
     action_types: tuple[str, ...]
     n_points: int
 
-    def propose(self, observation: np.ndarray, scans_done: int, mapper: ActionMapper) -> np.ndarray:
-        """The action in [-1, 1]^mapper.dim for this observation."""
+    def propose(
+        self, observation: np.ndarray | None, scans_done: int, mapper: ActionMapper
+    ) -> np.ndarray:
+        """The action in [-1, 1]^mapper.dim for this observation (None when n_points is 0)."""
         ...
 
 
@@ -217,7 +244,7 @@ class HeuristicPolicy:
 
     kind = "heuristic"
     action_types = tuple(MAPPERS)
-    n_points = 512
+    n_points = 0  # reads no observation
 
     def __init__(
         self,
@@ -426,14 +453,15 @@ def decide(
     q_current = np.asarray(q_current, dtype=np.float64).reshape(6)
     centre = p_object_centre(points)
     rng = np.random.default_rng(fallback.seed)
-    with clock("encode"):
-        obs = encode_cloud(points, centre, policy.n_points, rng)
+    obs = None
+    if policy.n_points > 0:  # the heuristic reads no observation
+        with clock("encode"):
+            obs = encode_cloud(points, centre, policy.n_points, rng)
     with clock("policy"):
         action = policy.propose(obs, scans_done, mapper)
     action = np.clip(np.asarray(action, dtype=np.float32).reshape(-1), -1.0, 1.0)
-    body_points = points if len(points) >= MIN_BODY_POINTS else envelope_points()
     with clock("body"):
-        cell.set_object(points=body_points.astype(np.float64))
+        cell.set_object(points=body_points(points))
 
     reason, tried, plans = "none", 0, 0
     for k, candidate in enumerate(_candidates(action, fallback)):

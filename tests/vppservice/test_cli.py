@@ -1,0 +1,58 @@
+"""The ``vppservice`` and ``vpp demo`` command lines: refusals exit 2, the demo runs end to end."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+from vppservice import cli, demo
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--policy", "sac_dreams"], "--policy 'sac_dreams' must be one of"),
+        (["--port", "70000"], "--port"),
+        (["--workers", "0"], "--workers"),
+        (["--cell-yaml", "/nonexistent.yaml"], "does not exist"),
+    ],
+)
+def test_service_cli_refuses_bad_flags_with_exit_2(argv, message, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        cli.main(argv)
+    assert exit_info.value.code == 2
+    assert message in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["demo", "--n-motors", "0"], "--n-motors"),
+        (["demo", "--goal", "120"], "--goal"),
+        (["demo", "--motors", "/nonexistent"], "not a directory"),
+        (["scan"], "invalid choice"),
+    ],
+)
+def test_demo_cli_refuses_bad_arguments_with_exit_2(argv, message, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        demo.main(argv)
+    assert exit_info.value.code == 2
+    assert message in capsys.readouterr().err
+
+
+def test_the_demo_plays_the_controller_against_the_service_and_writes_its_picture(tmp_path):
+    out = tmp_path / "demo"
+    run = subprocess.run(
+        [sys.executable, "-m", "vppservice.demo", "demo", "--n-motors", "1", "--max-scans", "3",
+         "--out", str(out)],
+        capture_output=True, text=True, timeout=300, check=False,
+    )  # fmt: skip
+    assert run.returncode == 0, run.stdout + run.stderr
+    table = [line for line in run.stdout.splitlines() if line.strip()[:1].isdigit()]
+    assert [line.split()[0] for line in table] == ["1", "2", "3"]
+    coverage = [float(line.split()[1]) for line in table]
+    assert coverage == sorted(coverage) and coverage[0] > 0.0  # coverage never decreases
+    assert (out / "motor_0000.png").stat().st_size > 10_000
+    assert "rejected" not in run.stdout
