@@ -2,7 +2,8 @@
 
 A cell controller has scanned part of an unknown object and asks where to go next. One decision:
 
-1. the look-at centre of the part is estimated from the cloud (``p_object_centre``),
+1. the look-at centre of the part is estimated from the cloud
+   (``agents.env.observation.p_object_centre``, the environment's own),
 2. the cloud becomes the policy's observation through ``agents.env.observation.encode_cloud``,
 3. the policy's action becomes a ``View`` and a camera pose ``T_base_camera``,
 4. the object's collision body is built from the cloud (``cell.set_object(points=...)``),
@@ -24,15 +25,13 @@ from pathlib import Path
 from typing import TYPE_CHECKING, NamedTuple, Protocol
 
 import numpy as np
-import yaml
 from scipy.spatial import ConvexHull, QhullError
 
 from agents.baselines.heuristic import HeuristicPlanner
 from agents.env.actions import MAPPERS, ActionMapper, View, ViewRanges
-from agents.env.observation import encode_cloud
+from agents.env.observation import encode_cloud, p_object_centre
 from agents.policies import LoadedPolicy, load_policy
 from agents.scanner import CameraModel
-from agents.scanner.camera import ASSET_DIR as CAMERA_ASSET_DIR
 
 if TYPE_CHECKING:
     from agents.cell import Cell, ReachResult
@@ -40,7 +39,6 @@ if TYPE_CHECKING:
 __all__ = [
     "DEFAULT_POLICY",
     "NOMINAL_ENVELOPE_M",
-    "NOMINAL_HEIGHT_M",
     "POLICY_DIR",
     "STAGES",
     "Decision",
@@ -57,7 +55,6 @@ __all__ = [
     "decide",
     "discover_policies",
     "envelope_points",
-    "p_object_centre",
 ]
 
 POLICY_DIR = Path(__file__).resolve().parents[1] / "assets" / "policies"
@@ -65,9 +62,6 @@ POLICY_DIR = Path(__file__).resolve().parents[1] / "assets" / "policies"
 # the fixed heuristic; switching the default is this one line (or VPP_POLICY in the environment).
 DEFAULT_POLICY = "heuristic"
 
-# Height of a part [m] assumed before anything is seen (the first request has an empty cloud):
-# the generated starter motors stand 0.147-0.174 m tall (motorgen seeds 0-7).
-NOMINAL_HEIGHT_M = 0.16
 # Half-extents x, y and height z [m] of the box assumed to hold an unseen part: larger than every
 # generated motor (at most 0.265 x 0.164 x 0.174 m over seeds 0-7), so the arm keeps clear of it.
 NOMINAL_ENVELOPE_M = (0.14, 0.085, 0.18)
@@ -104,27 +98,6 @@ class NoReachableViewError(NextViewError):
         super().__init__(f"no reachable view among {tried} candidates (last reason: {reason})")
         self.reason = reason
         self.tried = tried
-
-
-def p_object_centre(
-    points_object: np.ndarray, nominal_height_m: float = NOMINAL_HEIGHT_M
-) -> np.ndarray:
-    """The look-at centre of the part in the object frame: (0, 0, z_top / 2) [m].
-
-    z = 0 is the part's lowest point (it rests on the fixture), x = 0 and y = 0 lie on the motor
-    axis' centre, so the centre needs only the top: z_top = the highest observed point. With no
-    points, the nominal height stands in. The environment places its camera around the same point.
-
-    Args:
-        points_object: (M, 3) observed points in the object frame [m]; M may be 0.
-        nominal_height_m: z_top assumed for an empty cloud [m].
-
-    Returns:
-        (3,) centre [m].
-    """
-    pts = np.asarray(points_object).reshape(-1, 3)
-    z_top = float(pts[:, 2].max()) if len(pts) else float(nominal_height_m)
-    return np.array([0.0, 0.0, 0.5 * z_top])
 
 
 def envelope_points(half_extents_m: tuple[float, float, float] = NOMINAL_ENVELOPE_M) -> np.ndarray:
@@ -198,27 +171,12 @@ class LearnedPolicy:
             return self.policy.act(observation)
 
 
-class _Focus(NamedTuple):
-    """The camera attribute ``HeuristicPlanner.begin_episode`` reads."""
-
-    focus_distance_m: float
-
-
 class _HeuristicContext(NamedTuple):
     """The part of an environment ``HeuristicPlanner.begin_episode`` reads."""
 
-    camera: _Focus
+    camera: CameraModel
     mapper: ActionMapper
     ranges: ViewRanges
-
-
-def focus_distance_m(camera: CameraModel) -> float:
-    """The scanner's focus distance [m], from its model YAML (``focus_distance_m``)."""
-    value = getattr(camera, "focus_distance_m", None)
-    if value is None:
-        with (CAMERA_ASSET_DIR / f"{camera.name}.yaml").open() as f:
-            value = yaml.safe_load(f)["focus_distance_m"]
-    return float(value)
 
 
 _NO_OBS = np.zeros((0, 3), dtype=np.float32)
@@ -253,11 +211,10 @@ class HeuristicPolicy:
         rings: tuple[HeuristicPlanner, ...] = DEFAULT_RINGS,
     ) -> None:
         self.name = rings[0].name
-        focus = _Focus(focus_distance_m(camera))
         self._actions: dict[str, list[np.ndarray]] = {name: [] for name in MAPPERS}
         for name, mapper in MAPPERS.items():
             for planner in rings:
-                planner.begin_episode(_HeuristicContext(focus, mapper, ranges), seed=0)
+                planner.begin_episode(_HeuristicContext(camera, mapper, ranges), seed=0)
                 while (action := planner.act(_NO_OBS, {})) is not None:
                     self._actions[name].append(action)
 

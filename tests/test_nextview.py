@@ -7,8 +7,8 @@ import pytest
 
 from agents.cell import Cell
 from agents.env.actions import MAPPERS, View, ViewRanges
+from agents.env.observation import NOMINAL_HEIGHT_M, p_object_centre
 from agents.nextview import (
-    NOMINAL_HEIGHT_M,
     FallbackConfig,
     HeuristicPolicy,
     NoReachableViewError,
@@ -17,7 +17,6 @@ from agents.nextview import (
     decide,
     discover_policies,
     envelope_points,
-    p_object_centre,
 )
 from agents.scanner import CameraModel
 from vppservice.demo import SimulatedStation
