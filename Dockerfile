@@ -1,0 +1,37 @@
+# The next-view service, built from the repository. No trained policy is baked in: policies are
+# mounted at /app/assets/policies (see docker-compose.yml); without one the heuristic serves.
+FROM python:3.11-slim
+
+ENV PYTHONDONTWRITEBYTECODE=1 \
+    PYTHONUNBUFFERED=1 \
+    PIP_NO_CACHE_DIR=1 \
+    PIP_DISABLE_PIP_VERSION_CHECK=1
+
+# libgomp: torch's and embree's OpenMP runtime.
+RUN apt-get update \
+    && apt-get install -y --no-install-recommends libgomp1 \
+    && rm -rf /var/lib/apt/lists/* \
+    && useradd --create-home --uid 10001 --shell /usr/sbin/nologin vpp
+
+WORKDIR /app
+COPY pyproject.toml README.md ./
+COPY motorgen motorgen
+COPY agents agents
+COPY vppservice vppservice
+COPY assets assets
+# Editable, so the code finds assets/ (cell YAML, URDF, scanners, policies) beside it in /app.
+# The CPU index keeps pip from pulling torch's multi-GB CUDA build.
+RUN pip install --extra-index-url https://download.pytorch.org/whl/cpu -e . \
+    && mkdir -p /app/assets/policies \
+    && chown -R vpp:vpp /app
+
+USER vpp
+# Inside the container the service must listen on all interfaces for the port mapping to reach
+# it; docker-compose.yml publishes the port on the host's loopback only.
+ENV VPP_HOST=0.0.0.0 \
+    VPP_PORT=8000 \
+    VPP_POLICY_DIR=/app/assets/policies
+EXPOSE 8000
+HEALTHCHECK --interval=10s --timeout=5s --start-period=60s --retries=3 \
+    CMD ["python", "-c", "import sys, urllib.request; sys.exit(urllib.request.urlopen('http://127.0.0.1:8000/health', timeout=4).status != 200)"]
+CMD ["vppservice"]
