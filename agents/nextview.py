@@ -66,6 +66,7 @@ DEFAULT_POLICY = "heuristic"
 # generated motor (at most 0.265 x 0.164 x 0.174 m over seeds 0-7), so the arm keeps clear of it.
 NOMINAL_ENVELOPE_M = (0.14, 0.085, 0.18)
 MIN_BODY_POINTS = 4  # fewer points span no volume: the nominal envelope stands in
+MIN_BODY_EXTENT_M = 0.005  # a thinner cloud is padded to this thickness [m]
 
 # "plan" includes the time parametrisation: cell.plan returns the timed path in one call.
 STAGES = ("encode", "policy", "body", "ik", "collision", "plan")
@@ -100,10 +101,16 @@ class NoReachableViewError(NextViewError):
         self.tried = tried
 
 
+def _box_corners(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """The 8 corners of the axis-aligned box [lo, hi] [m]."""
+    (x0, y0, z0), (x1, y1, z1) = lo, hi
+    return np.array([[x, y, z] for x in (x0, x1) for y in (y0, y1) for z in (z0, z1)])
+
+
 def envelope_points(half_extents_m: tuple[float, float, float] = NOMINAL_ENVELOPE_M) -> np.ndarray:
     """Corners of the box assumed to hold an unseen part (object frame, z from 0 up) [m]."""
     hx, hy, hz = half_extents_m
-    return np.array([[x, y, z] for x in (-hx, hx) for y in (-hy, hy) for z in (0.0, hz)])
+    return _box_corners(np.array([-hx, -hy, 0.0]), np.array([hx, hy, hz]))
 
 
 def body_points(points_object: np.ndarray) -> np.ndarray:
@@ -111,8 +118,10 @@ def body_points(points_object: np.ndarray) -> np.ndarray:
 
     The convex hull of the hull's vertices (and of their drop to the seat, which the cell adds)
     is the hull of the whole cloud, and coal builds it from ~100 vertices much faster than from
-    thousands of points. A cloud with fewer than 4 points, or a flat one, spans no volume: the
-    nominal envelope stands in for the first, the raw points for the second.
+    thousands of points. A cloud with fewer than 4 points spans no volume: the nominal envelope
+    stands in. A flat, collinear or repeated-point cloud (thinner than ``MIN_BODY_EXTENT_M`` along
+    an axis) gets its bounding box padded to that thickness: coal's hull needs a volume, and the
+    box holds the hull, so the body stays conservative.
 
     Args:
         points_object: (M, 3) observed points in the object frame [m].
@@ -123,10 +132,14 @@ def body_points(points_object: np.ndarray) -> np.ndarray:
     pts = np.asarray(points_object, dtype=np.float64).reshape(-1, 3)
     if len(pts) < MIN_BODY_POINTS:
         return envelope_points()
-    try:
-        return pts[ConvexHull(pts).vertices]
-    except QhullError:
-        return pts
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    if np.min(hi - lo) >= MIN_BODY_EXTENT_M:
+        try:
+            return pts[ConvexHull(pts).vertices]
+        except QhullError:
+            pass  # numerically flat: the padded box below
+    pad = 0.5 * np.maximum(MIN_BODY_EXTENT_M - (hi - lo), 0.0)
+    return _box_corners(lo - pad, hi + pad)
 
 
 # --- decision policies ---------------------------------------------------------------------------

@@ -14,6 +14,7 @@ from agents.nextview import (
     NoReachableViewError,
     PolicyMismatchError,
     T_base_camera_of,
+    body_points,
     decide,
     discover_policies,
     envelope_points,
@@ -138,3 +139,22 @@ def test_an_action_variant_the_policy_lacks_is_refused(station):
     with pytest.raises(PolicyMismatchError, match="3t3r"):
         decide(Cell.default(), FixedPolicy(View(90, 45, 0.6, 0)), station.cloud(64), station.q,
                0, RANGES, "3t3r")  # fmt: skip
+
+
+def test_a_degenerate_cloud_becomes_a_padded_box_that_holds_it():
+    flat = np.array([[0.01 * i, 0.01 * j, 0.1] for i in range(3) for j in range(3)])
+    box = body_points(flat)
+    assert box.shape == (8, 3)
+    assert np.all(box.min(axis=0) <= flat.min(axis=0)) and np.all(
+        box.max(axis=0) >= flat.max(axis=0)
+    )
+    assert np.allclose(box.max(axis=0) - box.min(axis=0), [0.02, 0.02, 0.005])
+    Cell.default().set_object(points=box)  # coal builds its hull (a flat cloud would crash it)
+
+
+def test_a_full_cloud_keeps_only_its_hull_vertices(station):
+    cloud = station.cloud(2048).astype(float)
+    vertices = body_points(cloud)
+    assert 4 <= len(vertices) < len(cloud)
+    assert np.allclose(vertices.min(axis=0), cloud.min(axis=0))
+    assert np.allclose(vertices.max(axis=0), cloud.max(axis=0))

@@ -23,7 +23,11 @@ __all__ = [
 ]
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
-Point = tuple[Finite, Finite, Finite]
+# No point of the station lies farther than this from the object's origin; larger values are
+# typing errors (millimetres sent as metres) and would only degrade the collision body.
+POINT_LIMIT_M = 10.0
+Coordinate = Annotated[float, Field(allow_inf_nan=False, ge=-POINT_LIMIT_M, le=POINT_LIMIT_M)]
+Point = tuple[Coordinate, Coordinate, Coordinate]
 Joints = Annotated[list[Finite], Field(min_length=6, max_length=6)]
 TURNTABLE_LIMIT_DEG = 360.0
 
@@ -39,8 +43,8 @@ class NextViewRequest(BaseModel):
 
     points: Annotated[list[Point], Field(max_length=MAX_POINTS)] = Field(
         default_factory=list,
-        description=f"observed points [x, y, z] [m]; at most {MAX_POINTS} (the settings may say "
-        "fewer); empty before the first scan",
+        description=f"observed points [x, y, z] [m], each coordinate within +-{POINT_LIMIT_M} m; "
+        f"at most {MAX_POINTS} (the settings may say fewer); empty before the first scan",
     )
     frame: Literal["object", "base"] = Field(
         "object",

@@ -89,3 +89,16 @@ def test_concurrent_requests_all_succeed_with_the_same_answer(live, request_json
     assert [r.status_code for r in responses] == [200] * 16
     answers = {str(_without_timings(r.json())) for r in responses}
     assert len(answers) == 1
+
+
+def test_flat_collinear_and_repeated_clouds_get_answers_and_the_server_stays_up(live):
+    q = Cell.default().q_home.tolist()
+    clouds = [
+        [[0.0, 0.0, 0.1]] * 5,  # one point repeated
+        [[0.01 * i, 0.0, 0.0] for i in range(6)],  # collinear on the seat
+        [[0.01 * i, 0.01 * j, 0.1] for i in range(3) for j in range(3)],  # flat
+    ]
+    for points in clouds:
+        response = _post(live, {"points": points, "joints": q, "turntable_deg": 0.0})
+        assert response.status_code in (200, 409), response.text
+    assert httpx.get(f"{live.url}/health").status_code == 200

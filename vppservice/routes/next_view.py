@@ -22,6 +22,7 @@ from vppservice.errors import ServiceError
 from vppservice.ply import read_ply_points
 from vppservice.runtime import Runtime
 from vppservice.schemas import (
+    POINT_LIMIT_M,
     CameraPose,
     ErrorResponse,
     JointPath,
@@ -84,6 +85,8 @@ def _from_ply(body: bytes, query: Mapping[str, str], max_points: int) -> NextVie
         raise _invalid(("body",), str(exc)) from None
     if not np.isfinite(points).all():
         raise _invalid(("body", "points"), "points must be finite (no NaN or Inf)")
+    if len(points) and np.abs(points).max() > POINT_LIMIT_M:
+        raise _invalid(("body", "points"), f"coordinates must be within +-{POINT_LIMIT_M} m")
     # The PLY's float32 values are kept as they are: no list round trip, no re-validation.
     return request.model_copy(update={"points": points})
 
