@@ -9,9 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
-import tempfile
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
@@ -23,6 +21,7 @@ from tqdm import tqdm
 
 from agents.baselines import HeuristicPlanner, Planner, RandomPlanner, SetCoverPlanner
 from agents.env.rewards import RewardInput
+from motorgen.export import atomic_write, figure_png
 
 __all__ = ["EpisodeRecord", "evaluate", "main", "make_planner", "summarise"]
 
@@ -184,24 +183,8 @@ def plot_coverage(records: Sequence[EpisodeRecord], path: Path, goal_pct: float)
     ax.grid(alpha=0.3)
     ax.legend(loc="lower right")
     fig.tight_layout()
-    _atomic_write(path, lambda tmp: fig.savefig(tmp, format="png"))
+    atomic_write(path, figure_png(fig))
     plt.close(fig)
-
-
-def _atomic_write(path: Path, write: Callable[[str], None]) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-
-
-def _write_text(path: Path, text: str) -> None:
-    _atomic_write(path, lambda tmp: Path(tmp).write_text(text))
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -248,7 +231,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     rows = summarise(records)
     table = markdown_table(rows)
     command = "vpp-eval " + " ".join(sys.argv[1:] if argv is None else argv)
-    _write_text(
+    atomic_write(
         args.out / "eval.json",
         json.dumps(
             {
@@ -258,9 +241,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                 "episodes": [asdict(r) for r in records],
             },
             indent=1,
-        ),
+        ).encode(),
     )
-    _write_text(args.out / "eval.md", f"`{command}`\n\n{table}")
+    atomic_write(args.out / "eval.md", f"`{command}`\n\n{table}".encode())
     plot_coverage(records, args.out / "coverage_vs_scans.png", goal_pct=90.0)
     print(table)
     return 0

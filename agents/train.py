@@ -13,13 +13,12 @@ small batches and a replay buffer that fits in memory.
 from __future__ import annotations
 
 import argparse
+import io
 import json
-import os
 import shutil
 import sys
-import tempfile
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -33,6 +32,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 from agents.env import ENV_ID
 from agents.policies.load import ALGORITHMS
 from agents.policies.pcn import PCNExtractor
+from motorgen.export import atomic_write
 
 __all__ = ["TrainConfig", "main", "train"]
 
@@ -132,23 +132,18 @@ class _Checkpoint(BaseCallback):
         return True
 
 
-def _atomic_save(save: Any, path: Path) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix)
-    os.close(fd)
-    try:
-        save(tmp)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+def _atomic_save(save: Callable[[io.BytesIO], None], path: Path) -> None:
+    """Run an SB3-style ``save(file)`` into memory, then write the bytes atomically."""
+    buffer = io.BytesIO()
+    save(buffer)
+    atomic_write(path, buffer.getvalue())
 
 
 def write_policy(model: Any, path: Path, config: TrainConfig, extra: dict[str, Any]) -> None:
     """``path`` (.zip) and its ``.json`` config, both atomically."""
     _atomic_save(model.save, path)
     text = json.dumps({**asdict(config), **extra}, indent=1, default=str)
-    _atomic_save(lambda tmp: Path(tmp).write_text(text), path.with_suffix(".json"))
+    atomic_write(path.with_suffix(".json"), text.encode())
 
 
 def save_checkpoint(model: Any, run_dir: Path, config: TrainConfig) -> None:
@@ -193,8 +188,7 @@ def train(config: TrainConfig, run_dir: Path, resume: bool = False) -> Path:
     """Train, evaluate on held-out motors periodically, checkpoint; return the final policy path."""
     torch.set_num_threads(config.threads)
     run_dir.mkdir(parents=True, exist_ok=True)
-    config_text = json.dumps(asdict(config), indent=1, default=str)
-    _atomic_save(lambda tmp: Path(tmp).write_text(config_text), run_dir / "config.json")
+    atomic_write(run_dir / "config.json", json.dumps(asdict(config), indent=1).encode())
     env = _make_envs(config, "train", config.n_envs, config.seed)
     eval_env = _make_envs(config, "heldout", 1, config.seed + 10_000)
     latest = run_dir / "checkpoints" / "latest.zip"

@@ -5,6 +5,8 @@ from __future__ import annotations
 import csv
 from pathlib import Path
 
+from motorgen.export import atomic_write, figure_png
+
 __all__ = ["plot_training_curves"]
 
 # (training-episode key, held-out evaluation key or None, panel title)
@@ -55,8 +57,5 @@ def plot_training_curves(
     axes[0].axhline(90.0, color="grey", linestyle="--", linewidth=1)
     axes[-1].legend(fontsize=7)
     fig.tight_layout()
-    png.parent.mkdir(parents=True, exist_ok=True)
-    tmp = png.with_name(f".{png.name}.tmp")
-    fig.savefig(tmp, format="png")
-    tmp.replace(png)
+    atomic_write(png, figure_png(fig))
     plt.close(fig)

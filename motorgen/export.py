@@ -13,6 +13,7 @@ Every file is written to a temporary name in the same folder and moved into plac
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import tempfile
@@ -49,6 +50,13 @@ def atomic_write(path: Path, data: bytes) -> None:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def figure_png(fig: Any) -> bytes:
+    """A matplotlib figure as PNG bytes (to write with ``atomic_write``)."""
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png")
+    return buffer.getvalue()
 
 
 def remove_stale_temporaries(out: Path) -> int:

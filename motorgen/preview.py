@@ -13,6 +13,8 @@ import numpy as np
 import trimesh
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
+from motorgen.export import atomic_write, figure_png
+
 _LIGHT = np.array([-0.4, -0.6, 0.7]) / np.linalg.norm([-0.4, -0.6, 0.7])
 _BASE_RGB = np.array([0.62, 0.66, 0.72])
 
@@ -46,11 +48,8 @@ def render(meshes: Sequence[trimesh.Trimesh], titles: Sequence[str], path: Path)
     for i, (mesh, title) in enumerate(zip(meshes, titles, strict=True)):
         _draw(fig.add_subplot(1, len(meshes), i + 1, projection="3d"), mesh, title)
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp)
+    atomic_write(path, figure_png(fig))
     plt.close(fig)
-    tmp.replace(path)
 
 
 def preview(out: Path, motor: str, path: Path) -> None:

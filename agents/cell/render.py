@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import io
-import os
 from pathlib import Path
 
 import coal
@@ -14,6 +12,7 @@ from matplotlib.figure import Figure
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
 from agents.cell.cell import Cell
+from motorgen.export import atomic_write, figure_png
 
 _COLOURS = {
     "table": "#c8b89a",
@@ -101,11 +100,6 @@ def render_cell(
         f"UR10e inspection cell, table {turntable_deg:.0f} deg, q = {q_deg} deg",
         fontsize=9,
     )
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png")
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    partial = path.with_name(f".{path.name}.{os.getpid()}.partial")
-    partial.write_bytes(buffer.getvalue())
-    os.replace(partial, path)
+    atomic_write(path, figure_png(fig))
     return path

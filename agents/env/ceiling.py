@@ -15,8 +15,7 @@ cached on disk beside the motors, keyed by everything it depends on.
 from __future__ import annotations
 
 import hashlib
-import os
-import tempfile
+import io
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +23,7 @@ import trimesh
 
 from agents.scanner import Coverage
 from agents.scanner.reachable import SectorGrid
+from motorgen.export import atomic_write
 
 __all__ = ["CEILING_GRID", "coverable_mask"]
 
@@ -93,13 +93,7 @@ def coverable_mask(
     if path.is_file():
         return np.load(path)
     mask = _union_mask(coverage, T_turntable_object0, p_turntable_lookat)
-    cache_dir.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=cache_dir, suffix=".npy.tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            np.save(f, mask)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    buffer = io.BytesIO()
+    np.save(buffer, mask)
+    atomic_write(path, buffer.getvalue())
     return mask

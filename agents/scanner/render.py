@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +12,7 @@ from matplotlib.lines import Line2D
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
 from agents.scanner.coverage import Coverage
+from motorgen.export import atomic_write, figure_png
 
 _COVERED, _MISSED, _CAMERA, _OCCLUDER = "#2ca02c", "#d62728", "#1f77b4", "#9a9a9a"
 # (elevation, azimuth) [deg] of the two close-ups: from above-front and from below-back.
@@ -68,7 +67,7 @@ def render_coverage(
     fig.legend(handles=handles, loc="lower center", ncol=4)
     n = len(T_object_cameras)
     fig.suptitle(f"{title}  Psi = {coverage.percent:.1f} % after {n} views")
-    _save_atomically(fig, path)
+    atomic_write(path, figure_png(fig))
     return path
 
 
@@ -113,15 +112,3 @@ def _frame(ax: Axes, limits: np.ndarray, elev: float, azim: float, title: str) -
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
     ax.set_title(title, fontsize=9)
-
-
-def _save_atomically(fig: Figure, path: Path) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(suffix=".png", dir=path.parent)
-    os.close(fd)
-    try:
-        fig.savefig(tmp)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
