@@ -158,3 +158,23 @@ def test_a_full_cloud_keeps_only_its_hull_vertices(station):
     assert 4 <= len(vertices) < len(cloud)
     assert np.allclose(vertices.min(axis=0), cloud.min(axis=0))
     assert np.allclose(vertices.max(axis=0), cloud.max(axis=0))
+
+
+def test_a_learned_policy_in_the_folder_is_offered_and_decides(tmp_path, station):
+    import json
+
+    import gymnasium as gym
+    from stable_baselines3 import PPO
+
+    class _Shape(gym.Env):
+        observation_space = gym.spaces.Box(-2.0, 2.0, (64, 3), dtype=np.float32)
+        action_space = gym.spaces.Box(-1.0, 1.0, (4,), dtype=np.float32)
+
+    PPO("MlpPolicy", _Shape(), n_steps=8, batch_size=8, device="cpu").save(tmp_path / "tiny.zip")
+    config = {"algo": "ppo", "env": {"action_type": "3t1r", "n_points": 64}}
+    (tmp_path / "tiny.json").write_text(json.dumps(config))
+    policies = discover_policies(CAMERA, RANGES, tmp_path)
+    assert set(policies) == {"heuristic", "tiny"} and policies["tiny"].kind == "learned"
+    d = decide(Cell.default(), policies["tiny"], station.cloud(2048), station.q, 1, RANGES)
+    assert d.policy == "tiny" and d.timings_ms["encode"] > 0.0
+    assert np.allclose(d.q_path[0], station.q)
