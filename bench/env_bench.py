@@ -13,10 +13,10 @@ import time
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-from agents.env import InspectEnv, View  # noqa: E402
-from agents.scanner import acquire  # noqa: E402
+from agents.env import InspectEnv, View
+from agents.scanner import acquire
 
 
 def steps_per_s(env: InspectEnv, n_steps: int, seed: int) -> tuple[float, float]:
@@ -41,8 +41,10 @@ def stage_times_ms(env: InspectEnv, repeats: int = 50) -> dict[str, float]:
     stages = {
         "reach (IK + collision)": lambda: env.cell.reach(T_base_camera, 30.0, env.q),
         "acquire (ray cast)": lambda: acquire(env.assets.scene, T_object_camera, env.camera),
-        "coverage update": lambda: (env.assets.coverage.reset(),
-                                    env.assets.coverage.update(T_object_camera)),
+        "coverage update": lambda: (
+            env.assets.coverage.reset(),
+            env.assets.coverage.update(T_object_camera),
+        ),
         "observation": env._observation,
     }
     out = {}
@@ -68,7 +70,9 @@ def main() -> None:
     print(f"planning off: {rate:7.1f} steps/s (target >= 50), reachable picks {100 * frac:.0f} %")
     planned = InspectEnv(**kwargs, plan_paths=True)
     rate_p, frac_p = steps_per_s(planned, max(args.steps // 3, 30), seed=1)
-    print(f"planning on:  {rate_p:7.1f} steps/s (target >= 10), reachable picks {100 * frac_p:.0f} %")
+    print(
+        f"planning on:  {rate_p:7.1f} steps/s (target >= 10), reachable picks {100 * frac_p:.0f} %"
+    )
     print(f"ratio off/on: {rate / rate_p:.1f}")
 
 

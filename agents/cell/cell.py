@@ -18,7 +18,7 @@ from agents.cell.model import build_kinematics
 from agents.cell.object_body import ObjectBody
 from agents.cell.planner import JointPlanner, densify
 from agents.cell.timing import Trajectory, stop_and_go, time_optimal
-from agents.cell.transforms import rot_z
+from agents.frames import rot_z
 
 
 class ReachResult(NamedTuple):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from agents.cell.transforms import look_at
+from agents.frames import T_turntable_camera
 
 LOOKAT_HEIGHT_M = 0.1  # look-at point above the turntable top: the centre of a starter motor
 
@@ -23,7 +23,4 @@ def T_turntable_view(
     Returns:
         4x4 T_turntable_camera (z toward the look-at point, image x horizontal).
     """
-    phi, theta = np.deg2rad(phi_deg), np.deg2rad(theta_deg)
-    p_target = np.array([0.0, 0.0, lookat_height_m])
-    direction = np.array([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)])
-    return look_at(p_target + r_m * direction, p_target, np.array([0.0, 0.0, 1.0]))
+    return T_turntable_camera(phi_deg, theta_deg, r_m, np.array([0.0, 0.0, lookat_height_m]))

@@ -15,7 +15,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from agents.scanner import T_turntable_camera
+from agents.frames import T_turntable_camera
 
 __all__ = [
     "MAPPERS",

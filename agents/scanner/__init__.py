@@ -4,6 +4,7 @@ Meshes are in metres, in the object frame; `T_object_camera` is the camera's opt
 (z forward, x right, y down) in the object frame.
 """
 
+from agents.frames import T_turntable_camera, look_at, rot_z
 from agents.scanner.acquire import Scan, acquire
 from agents.scanner.camera import DEFAULT_CAMERA, CameraModel
 from agents.scanner.clamp import ClampConfig, clamp_occluder
@@ -17,7 +18,7 @@ from agents.scanner.errors import (
 )
 from agents.scanner.raycast import Hits, RayScene, embree_available, require_embree
 from agents.scanner.reachable import ReachableCoverage, SectorGrid, best_reachable_coverage
-from agents.scanner.views import SectorView, T_turntable_camera, look_at, rot_z, sector_views
+from agents.scanner.views import SectorView, sector_views
 from agents.scanner.visibility import visible
 
 __all__ = [

@@ -1,15 +1,5 @@
 import pytest
 
-from motorgen.cli import main as motorgen_main
-
-
-@pytest.fixture(scope="session")
-def motor_dir(tmp_path_factory):
-    """Six real motorgen motors (millimetre STLs + manifest), generated once per test session."""
-    out = tmp_path_factory.mktemp("motors")
-    assert motorgen_main(["--n", "6", str(out), "--workers", "1"]) == 0
-    return out
-
 
 @pytest.fixture
 def make(motor_dir):
