@@ -28,7 +28,7 @@ import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
 from agents.baselines.heuristic import HeuristicPlanner
-from agents.env.actions import MAPPERS, ActionMapper, View, ViewRanges
+from agents.env.actions import MAPPERS, ActionMapper, T_base_camera, View, ViewRanges
 from agents.env.observation import encode_cloud, p_object_centre
 from agents.policies import LoadedPolicy, load_policy
 from agents.scanner import CameraModel
@@ -49,7 +49,6 @@ __all__ = [
     "NextViewError",
     "NoReachableViewError",
     "PolicyMismatchError",
-    "T_base_camera_of",
     "UnknownPolicyError",
     "body_points",
     "decide",
@@ -336,17 +335,6 @@ class _Clock:
         return {**self.ms, "total": 1e3 * (time.perf_counter() - self._t0)}
 
 
-def T_base_camera_of(cell: Cell, view: View, p_object_centre_m: np.ndarray) -> np.ndarray:
-    """The camera pose a view asks for, in the base frame, looking at the part's centre.
-
-    The look-at point is the object-frame centre at table angle 0 expressed in the (fixed)
-    turntable frame, as the environment places it.
-    """
-    T_turntable_object0 = np.linalg.solve(cell.T_base_turntable, cell.T_base_object(0.0))
-    p_turntable_lookat = (T_turntable_object0 @ np.append(p_object_centre_m, 1.0))[:3]
-    return cell.T_base_turntable @ view.T_turntable_camera(p_turntable_lookat)
-
-
 def _candidates(action: np.ndarray, fallback: FallbackConfig) -> list[np.ndarray]:
     """The policy's action, then seeded neighbours ordered by distance to it."""
     rng = np.random.default_rng(fallback.seed)
@@ -363,7 +351,7 @@ def _reach(
     cell: Cell, view: View, centre: np.ndarray, q_current: np.ndarray, clock: _Clock
 ) -> tuple[np.ndarray, ReachResult]:
     """The view's pose and whether the cell reaches it (IK and collision timed apart)."""
-    T = T_base_camera_of(cell, view, centre)
+    T = T_base_camera(cell, view, centre)
     t0 = time.perf_counter()
     with clock("ik"):
         cell.ik(T)

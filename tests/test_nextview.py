@@ -6,14 +6,13 @@ import numpy as np
 import pytest
 
 from agents.cell import Cell
-from agents.env.actions import MAPPERS, View, ViewRanges
+from agents.env.actions import MAPPERS, T_base_camera, View, ViewRanges
 from agents.env.observation import NOMINAL_HEIGHT_M, p_object_centre
 from agents.nextview import (
     FallbackConfig,
     HeuristicPolicy,
     NoReachableViewError,
     PolicyMismatchError,
-    T_base_camera_of,
     body_points,
     decide,
     discover_policies,
@@ -108,7 +107,7 @@ def test_an_unreachable_proposal_falls_back_to_the_nearest_reachable_neighbour(s
     cloud = station.cloud(2048)
     far = View(90.0, 45.0, RANGES.r_m[1], 0.0)
     cell.set_object(points=cloud)
-    T = T_base_camera_of(cell, far, p_object_centre(cloud))
+    T = T_base_camera(cell, far, p_object_centre(cloud))
     assert cell.reach(T, 0.0, station.q).reason == "out_of_reach"
     d = decide(cell, FixedPolicy(far), cloud, station.q, 1, RANGES)
     assert d.fallback_used and d.candidates_tried > 1

@@ -10,18 +10,23 @@ what an action means.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from agents.frames import T_turntable_camera
 
+if TYPE_CHECKING:
+    from agents.cell import Cell
+
 __all__ = [
     "MAPPERS",
     "ActionMapper",
+    "T_base_camera",
     "View",
     "ViewRanges",
+    "p_turntable_lookat",
 ]
 
 
@@ -145,3 +150,27 @@ MAPPERS: dict[str, ActionMapper] = {
         "3t3r", ("phi_deg", "theta_deg", "r_m", "alpha_deg", "beta_deg", "turntable_deg")
     ),
 }
+
+
+def p_turntable_lookat(cell: Cell, p_object_centre_m: np.ndarray) -> np.ndarray:
+    """The look-at point in the (fixed) turntable frame: the part's centre at table angle 0.
+
+    The centre lies on the table's axis (x = y = 0 in the object frame), so it does not move when
+    the table turns.
+    """
+    T_turntable_object0 = np.linalg.solve(cell.T_base_turntable, cell.T_base_object(0.0))
+    return (T_turntable_object0 @ np.append(p_object_centre_m, 1.0))[:3]
+
+
+def T_base_camera(cell: Cell, view: View, p_object_centre_m: np.ndarray) -> np.ndarray:
+    """The camera pose a view asks for, in the robot base frame, looking at the part's centre.
+
+    The one definition the environment, the service and the demo share.
+
+    Args:
+        cell: the station (for T_base_turntable and the part's seat).
+        view: the view.
+        p_object_centre_m: the part's look-at centre in the object frame [m].
+    """
+    lookat = p_turntable_lookat(cell, p_object_centre_m)
+    return cell.T_base_turntable @ view.T_turntable_camera(lookat)

@@ -12,7 +12,7 @@ import numpy as np
 import trimesh
 
 from agents.cell import Cell
-from agents.env.actions import MAPPERS, View, ViewRanges
+from agents.env.actions import MAPPERS, T_base_camera, View, ViewRanges, p_turntable_lookat
 from agents.env.ceiling import coverable_mask
 from agents.env.motors import MotorSet
 from agents.env.observation import OBS_CLIP, encode_cloud, p_object_centre
@@ -87,7 +87,7 @@ class _MotorAssets:
         )
         self.p_object_centre = p_object_centre(mesh.vertices)
         T_turntable_object0 = np.linalg.solve(cell.T_base_turntable, cell.T_base_object(0.0))
-        self.p_turntable_lookat = (T_turntable_object0 @ np.append(self.p_object_centre, 1.0))[:3]
+        self.p_turntable_lookat = p_turntable_lookat(cell, self.p_object_centre)
         self.coverable = coverable_mask(
             self.coverage, fixture, T_turntable_object0, self.p_turntable_lookat, ceiling_dir
         )
@@ -214,7 +214,7 @@ class InspectEnv(gym.Env):
 
     def T_base_camera(self, view: View) -> np.ndarray:
         """The camera pose a view asks for, in the robot base frame."""
-        return self.cell.T_base_turntable @ view.T_turntable_camera(self.assets.p_turntable_lookat)
+        return T_base_camera(self.cell, view, self.assets.p_object_centre)
 
     def T_object_camera(self, view: View) -> np.ndarray:
         """The camera pose a view asks for, in the object frame at the view's table angle."""
