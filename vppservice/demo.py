@@ -14,9 +14,7 @@ a PNG of the final coverage and the camera positions. The service is always shut
 from __future__ import annotations
 
 import argparse
-import shutil
 import sys
-import tempfile
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -27,19 +25,24 @@ import numpy as np
 import trimesh
 
 from agents.cell import Cell
+from agents.env.default_motors import default_motor_dir
+from agents.env.motor_assets import MotorAssets
 from agents.env.motors import MM_TO_M, MotorSet, MotorSetError
-from agents.scanner import CameraModel, Coverage, RayScene, acquire, fixed_size
+from agents.scanner import CameraModel, acquire, fixed_size
 from agents.scanner.render import render_coverage
 from vppservice.server import ServiceProcess, ServiceStartError
 
-__all__ = ["ScanRow", "SimulatedStation", "build_parser", "generate_motors", "main", "run_motor"]
+__all__ = ["ScanRow", "SimulatedStation", "build_parser", "main", "run_motor"]
+
+N_SAMPLES = 10_000  # coverage samples per part, as in the environment
 
 
 class ScanRow(NamedTuple):
     """One line of the per-scan table."""
 
     scan: int
-    coverage_pct: float
+    coverage_pct: float  # against the coverable ceiling: the goal's basis
+    surface_pct: float  # against the whole surface
     new_pct: float
     position_m: tuple[float, float, float]
     turntable_deg: float
@@ -58,46 +61,44 @@ class MotorResult(NamedTuple):
     png: Path
 
 
-def generate_motors(n: int, out: Path, first_seed: int = 0) -> list[tuple[str, Path]]:
-    """Write n motorgen motors as STL [mm] into ``out``; returns (id, path) pairs."""
-    import motorgen
-
-    out.mkdir(parents=True, exist_ok=True)
-    motors = []
-    for seed in range(first_seed, first_seed + n):
-        path = out / f"motor_{seed:04d}.stl"
-        motorgen.build(motorgen.sample(seed=seed)).export(path)
-        motors.append((path.stem, path))
-    return motors
-
-
-def _load_m(path: Path) -> trimesh.Trimesh:
-    mesh = trimesh.load_mesh(path, file_type="stl", process=True)
-    mesh.apply_scale(MM_TO_M)
-    return mesh
-
-
 class SimulatedStation:
     """The simulated station: the true part, the scanner, and what has been measured.
+
+    The part's scene, coverage and coverable ceiling are the environment's own
+    (``agents.env.MotorAssets``), so the demo measures coverage exactly as training and
+    evaluation do: ``psi`` against the coverable ceiling, ``psi_surface`` against the whole part.
 
     Args:
         mesh: the true part in the object frame [m].
         camera: the scanner model.
-        seed: seed of the depth noise and of the cloud downsampling.
+        seed: seed of the depth noise, the coverage samples and the cloud downsampling.
+        ceiling_dir: cache folder of the coverable ceiling (None: compute it here).
     """
 
-    def __init__(self, mesh: trimesh.Trimesh, camera: CameraModel, seed: int) -> None:
+    def __init__(
+        self, mesh: trimesh.Trimesh, camera: CameraModel, seed: int, ceiling_dir: Path | None = None
+    ) -> None:
         self.cell = Cell.default()
-        self.cell.set_object(mesh=mesh)
         self.camera = camera
+        self.part = MotorAssets(mesh, self.cell, camera, N_SAMPLES, seed, ceiling_dir)
         self.occluders = self.cell.fixture_mesh_object()
-        self.scene = RayScene(mesh, occluders=self.occluders)
-        self.coverage = Coverage(mesh, n_samples=20_000, seed=seed, camera=camera, scene=self.scene)
+        self.scene = self.part.scene
+        self.coverage = self.part.coverage
         self.rng = np.random.default_rng(seed)
         self.q = np.asarray(self.cell.q_home, dtype=float)
         self.turntable_deg = 0.0
         self.clouds: list[np.ndarray] = []
         self.T_object_cameras: list[np.ndarray] = []
+
+    @property
+    def psi(self) -> float:
+        """Coverage against the part's coverable ceiling [%] (the goal's basis)."""
+        return self.part.psi("coverable")
+
+    @property
+    def psi_surface(self) -> float:
+        """Coverage against the part's whole surface [%]."""
+        return self.part.psi("surface")
 
     @classmethod
     def generated(cls, motor_seed: int, camera: CameraModel, seed: int = 0) -> SimulatedStation:
@@ -132,7 +133,8 @@ class SimulatedStation:
         return self.scan(answer["joint_path"]["q"][-1], float(answer["turntable_deg"]))
 
     def scan(self, q: np.ndarray, turntable_deg: float) -> float:
-        """Acquire with the arm at q [rad], the table at turntable_deg [deg]; new coverage [%]."""
+        """Acquire with the arm at q [rad], the table at turntable_deg [deg]; new coverage [%]
+        (coverable basis)."""
         self.q = np.asarray(q, dtype=float)
         self.turntable_deg = float(turntable_deg)
         T_base_object = self.cell.T_base_object(self.turntable_deg)
@@ -141,7 +143,9 @@ class SimulatedStation:
         if len(scan.points):
             self.clouds.append(np.asarray(scan.points, dtype=np.float32))
         self.T_object_cameras.append(T_object_camera)
-        return float(self.coverage.update(T_object_camera))
+        psi_before = self.psi
+        self.coverage.update(T_object_camera)
+        return self.psi - psi_before
 
 
 def run_motor(
@@ -150,10 +154,11 @@ def run_motor(
     mesh: trimesh.Trimesh,
     out: Path,
     args: argparse.Namespace,
+    ceiling_dir: Path | None = None,
 ) -> MotorResult:
     """The controller loop on one motor; returns its table rows and writes its PNG."""
     camera = CameraModel.load().replace(binning=args.binning)
-    station = SimulatedStation(mesh, camera, args.seed)
+    station = SimulatedStation(mesh, camera, args.seed, ceiling_dir)
     rows: list[ScanRow] = []
     stopped = "max scans"
     for scan in range(args.max_scans):
@@ -177,7 +182,8 @@ def run_motor(
         rows.append(
             ScanRow(
                 scan=scan + 1,
-                coverage_pct=station.coverage.percent,
+                coverage_pct=station.psi,
+                surface_pct=station.psi_surface,
                 new_pct=new_pct,
                 position_m=tuple(answer["camera_pose"]["position"]),
                 turntable_deg=station.turntable_deg,
@@ -187,7 +193,7 @@ def run_motor(
                 fallback=bool(answer["fallback_used"]),
             )
         )
-        if station.coverage.percent >= args.goal:
+        if station.psi >= args.goal:
             stopped = f"goal {args.goal:g} % reached"
             break
     png = render_coverage(
@@ -200,8 +206,8 @@ def run_motor(
     return MotorResult(motor_id, rows, stopped, png)
 
 
-_HEADER = ("scan", "cov %", "new %", "camera x, y, z [m] (base)", "table deg", "path s",
-           "latency ms", "server ms", "fallback")  # fmt: skip
+_HEADER = ("scan", "cov %", "surface %", "new %", "camera x, y, z [m] (base)", "table deg",
+           "path s", "latency ms", "server ms", "fallback")  # fmt: skip
 
 
 def format_rows(rows: list[ScanRow]) -> str:
@@ -210,6 +216,7 @@ def format_rows(rows: list[ScanRow]) -> str:
         (
             str(r.scan),
             f"{r.coverage_pct:.1f}",
+            f"{r.surface_pct:.1f}",
             f"{r.new_pct:.1f}",
             ", ".join(f"{v:+.3f}" for v in r.position_m),
             f"{r.turntable_deg:.1f}",
@@ -230,7 +237,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="vpp", description="motorvpp: the end-to-end demo")
     sub = p.add_subparsers(dest="command", required=True)
     d = sub.add_parser("demo", help="play the cell controller against the simulated cell")
-    d.add_argument("--motors", type=Path, help="a motorgen output directory (default: generate)")
+    d.add_argument("--motors", type=Path, help="a motorgen directory (default: the built-in set)")
     d.add_argument("--n-motors", type=int, default=2, help="motors to run (default 2)")
     d.add_argument("--out", type=Path, default=Path("out/demo"), help="PNG folder (out/demo)")
     d.add_argument("--policy", help="decision policy (default: the service's default)")
@@ -252,12 +259,13 @@ def _check_args(args: argparse.Namespace, parser: argparse.ArgumentParser) -> No
         parser.error(f"--motors {args.motors} is not a directory")
 
 
-def _motors(args: argparse.Namespace, tmp: Path) -> list[tuple[str, Path]]:
-    if args.motors is None:
-        print(f"generating {args.n_motors} motors with motorgen into {tmp}")
-        return generate_motors(args.n_motors, tmp)
-    entries = MotorSet(args.motors, split="all").entries[: args.n_motors]
-    return [(e.motor_id, e.path) for e in entries]
+def _motors(args: argparse.Namespace) -> MotorSet:
+    """The motors to run: held-out motors of ``--motors`` or of the built-in set."""
+    directory = args.motors
+    if directory is None:
+        print("motors: the built-in set (generated once with motorgen into the cache)")
+        directory = default_motor_dir()
+    return MotorSet(directory, split="heldout")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -265,23 +273,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     _check_args(args, parser)
     args.out.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix="vpp_demo_"))
     service_args = ["--policy", args.policy] if args.policy else []
     try:
-        motors = _motors(args, tmp)
+        motors = _motors(args)
         print("starting the service ...")
         with ServiceProcess(service_args, log_path=args.out / "service.log") as service:
             print(f"service ready at {service.url}")
             with httpx.Client(base_url=service.url, timeout=60.0) as client:
-                for motor_id, path in motors:
-                    result = run_motor(client, motor_id, _load_m(path), args.out, args)
-                    print(f"\n{motor_id}: {result.stopped}")
+                for i, entry in enumerate(motors.entries[: args.n_motors]):
+                    result = run_motor(
+                        client, entry.motor_id, motors.mesh(i), args.out, args, motors.ceiling_dir
+                    )
+                    print(f"\n{entry.motor_id}: {result.stopped}")
                     print(format_rows(result.rows))
                     print(f"picture: {result.png}")
     except (MotorSetError, ServiceStartError) as exc:
         parser.exit(2, f"vpp demo: error: {exc}\n")
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
     return 0
 
 

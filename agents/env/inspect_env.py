@@ -9,15 +9,14 @@ from typing import Any, ClassVar, NamedTuple
 
 import gymnasium as gym
 import numpy as np
-import trimesh
 
 from agents.cell import Cell
-from agents.env.actions import MAPPERS, T_base_camera, View, ViewRanges, p_turntable_lookat
-from agents.env.ceiling import coverable_mask
+from agents.env.actions import MAPPERS, T_base_camera, View, ViewRanges
+from agents.env.motor_assets import MotorAssets
 from agents.env.motors import MotorSet
-from agents.env.observation import OBS_CLIP, encode_cloud, p_object_centre
+from agents.env.observation import OBS_CLIP, encode_cloud
 from agents.env.rewards import REWARDS, RewardInput
-from agents.scanner import CameraModel, Coverage, RayScene, acquire
+from agents.scanner import CameraModel, acquire
 
 __all__ = ["GOAL_BASES", "EnvConfig", "InspectEnv"]
 
@@ -63,42 +62,6 @@ class _Move(NamedTuple):
 
     ok: bool
     reason: str
-
-
-class _MotorAssets:
-    """Per-motor caches: the BVH for ray casting, coverage samples and ceiling, collision body."""
-
-    def __init__(
-        self,
-        mesh: trimesh.Trimesh,
-        cell: Cell,
-        camera: CameraModel,
-        cfg: EnvConfig,
-        seed: int,
-        ceiling_dir: Path | None,
-    ) -> None:
-        cell.set_object(mesh=mesh)
-        self.body = cell.object_body
-        fixture = cell.fixture_mesh_object()
-        self.mesh = mesh
-        self.scene = RayScene(mesh, occluders=fixture)
-        self.coverage = Coverage(
-            mesh, n_samples=cfg.n_samples, seed=seed, camera=camera, scene=self.scene
-        )
-        self.p_object_centre = p_object_centre(mesh.vertices)
-        T_turntable_object0 = np.linalg.solve(cell.T_base_turntable, cell.T_base_object(0.0))
-        self.p_turntable_lookat = p_turntable_lookat(cell, self.p_object_centre)
-        self.coverable = coverable_mask(
-            self.coverage, fixture, T_turntable_object0, self.p_turntable_lookat, ceiling_dir
-        )
-        self.n_coverable = max(int(np.count_nonzero(self.coverable)), 1)
-
-    def psi(self, basis: str) -> float:
-        """Coverage [%] against the whole surface or against the coverable ceiling."""
-        if basis == "surface":
-            return self.coverage.percent
-        hit = np.count_nonzero(self.coverage.covered & self.coverable)
-        return 100.0 * hit / self.n_coverable
 
 
 class InspectEnv(gym.Env):
@@ -166,7 +129,7 @@ class InspectEnv(gym.Env):
         self.observation_space = gym.spaces.Box(
             -OBS_CLIP, OBS_CLIP, (cfg.n_points, 3), dtype=np.float32
         )
-        self._assets: dict[int, _MotorAssets] = {}
+        self._assets: dict[int, MotorAssets] = {}
         self._motor_index = -1
         self._clear_episode()
 
@@ -274,7 +237,7 @@ class InspectEnv(gym.Env):
         return self.assets.coverable
 
     @property
-    def assets(self) -> _MotorAssets:
+    def assets(self) -> MotorAssets:
         return self._assets[self._motor_index]
 
     @property
@@ -292,13 +255,13 @@ class InspectEnv(gym.Env):
     def _select_motor(self, index: int) -> None:
         if index not in self._assets:
             entry = self.motors.entries[index]
-            self._assets[index] = _MotorAssets(
+            self._assets[index] = MotorAssets(
                 self.motors.mesh(index),
                 self.cell,
                 self.camera,
-                self.config,
+                self.config.n_samples,
                 seed=entry.seed,
-                ceiling_dir=self.motors.directory / ".ceiling",
+                ceiling_dir=self.motors.ceiling_dir,
             )
         self._motor_index = index
         self.cell.set_body(self.assets.body)

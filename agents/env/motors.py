@@ -86,6 +86,11 @@ class MotorSet:
     def __len__(self) -> int:
         return len(self.entries)
 
+    @property
+    def ceiling_dir(self) -> Path:
+        """Where the coverable ceilings of these motors are cached (see agents.env.ceiling)."""
+        return self.directory / ".ceiling"
+
     def mesh(self, index: int) -> trimesh.Trimesh:
         """The motor's mesh in metres, in the object frame (cached per process; do not mutate)."""
         entry = self.entries[index]
