@@ -226,6 +226,7 @@ def train(config: TrainConfig, run_dir: Path, resume: bool = False) -> Path:
         shutil.rmtree(best_tmp.parent)
     env.close()
     eval_env.close()
+    model.logger.close()
     from agents.training_curves import plot_training_curves
 
     plot_training_curves(run_dir / "progress.csv", run_dir / "curves.png")

@@ -99,7 +99,7 @@ class PolicyPlanner:
     def env_kwargs(self) -> dict[str, Any]:
         """The environment arguments the policy's observation and actions assume."""
         env = self.policy.config["env"]
-        return {k: env[k] for k in ("action_type", "n_points", "scanner", "binning")}
+        return {k: env[k] for k in ("action_type", "n_points", "scanner", "binning") if k in env}
 
     def begin_episode(self, env: InspectEnv, seed: int) -> None:
         if env.config.action_type != self.policy.action_type:

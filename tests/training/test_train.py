@@ -1,0 +1,68 @@
+import json
+
+import numpy as np
+import pytest
+
+from agents.policies import PolicyPlanner, load_policy
+from agents.train import DEFAULT_HYPER, TrainConfig, main, train
+
+TINY = {
+    "sac": {**DEFAULT_HYPER["sac"], "learning_starts": 40, "buffer_size": 2000, "batch_size": 16},
+    "ppo": {**DEFAULT_HYPER["ppo"], "n_steps": 64, "batch_size": 32, "n_epochs": 2},
+}
+
+
+def _config(algo, motor_dir, steps=160):
+    env = {"motors": str(motor_dir), "n_points": 64, "binning": 16, "n_samples": 2000,
+           "plan_paths": False, "action_type": "3t1r", "reward": "dense"}  # fmt: skip
+    return TrainConfig(
+        algo=algo,
+        steps=steps,
+        n_envs=1,
+        env=env,
+        stage1=(8, 16),
+        stage2=(32, 32),
+        net_arch=(32,),
+        hyper=TINY[algo],
+        eval_every=80,
+        eval_episodes=1,
+        checkpoint_every=80,
+        threads=1,
+    )
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("algo", ["sac", "ppo"])
+def test_a_short_training_run_saves_a_policy_that_loads_and_acts(algo, motor_dir, tmp_path):
+    final = train(_config(algo, motor_dir), tmp_path)
+    policy = load_policy(final)
+    assert policy.action_type == "3t1r" and policy.n_points == 64
+    obs = np.random.default_rng(0).uniform(-1, 1, (64, 3)).astype(np.float32)
+    action = policy.act(obs)
+    assert action.shape == (4,) and np.all(np.abs(action) <= 1.0)
+    for name in ("config.json", "progress.csv", "curves.png", "checkpoints/latest.zip"):
+        assert (tmp_path / name).is_file(), name
+    assert json.loads((tmp_path / "config.json").read_text())["algo"] == algo
+
+
+@pytest.mark.slow
+def test_resume_continues_from_the_checkpoint_to_the_new_step_budget(motor_dir, tmp_path):
+    train(_config("sac", motor_dir, steps=80), tmp_path)
+    final = train(_config("sac", motor_dir, steps=160), tmp_path, resume=True)
+    assert json.loads(final.with_suffix(".json").read_text())["num_timesteps"] >= 160
+
+
+def test_a_trained_policy_drives_the_evaluation_through_the_planner_interface(motor_dir, tmp_path):
+    final = train(_config("ppo", motor_dir, steps=64), tmp_path)
+    planner = PolicyPlanner.load(final)
+    assert planner.env_kwargs()["n_points"] == 64
+
+
+def test_train_cli_rejects_bad_arguments_with_exit_code_2(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["--steps", "0", "--out", str(tmp_path)])
+    assert exc.value.code == 2
+    assert "--steps" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exc:
+        main(["--set", "bogus=1", "--out", str(tmp_path)])
+    assert exc.value.code == 2
