@@ -44,6 +44,7 @@ class EpisodeRecord:
     motor_id: str
     seed: int
     coverage: float = 0.0
+    coverage_surface: float = 0.0
     reward: float = 0.0
     scans: int = 0
     steps: int = 0
@@ -98,6 +99,7 @@ def run_episode(env: Any, planner: Planner, seed: int, motor_index: int) -> Epis
         record.coverage_per_step.append(info["coverage"])
         done = terminated or truncated
     record.coverage = info["coverage"]
+    record.coverage_surface = info["coverage_surface"]
     record.scans, record.steps = info["scans"], info["steps"]
     record.unreachable = info["unreachable"]
     record.success = record.coverage >= unwrapped.config.goal_pct
@@ -143,6 +145,7 @@ def summarise(records: Sequence[EpisodeRecord]) -> list[dict[str, Any]]:
                 "agent": agent,
                 "episodes": len(rs),
                 "coverage_pct": _mean_std([r.coverage for r in rs]),
+                "surface_pct": _mean_std([r.coverage_surface for r in rs]),
                 "reward": _mean_std([r.reward for r in rs]),
                 "scans": _mean_std([r.scans for r in rs]),
                 "success_pct": f"{100.0 * np.mean([r.success for r in rs]):.1f}",
