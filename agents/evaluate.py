@@ -165,7 +165,9 @@ def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def plot_coverage(records: Sequence[EpisodeRecord], path: Path, goal_pct: float) -> None:
+def plot_coverage(
+    records: Sequence[EpisodeRecord], path: Path, goal_pct: float, basis: str = "coverable"
+) -> None:
     """Mean coverage after each step, one curve per agent (ended episodes keep their last value)."""
     import matplotlib
 
@@ -182,7 +184,9 @@ def plot_coverage(records: Sequence[EpisodeRecord], path: Path, goal_pct: float)
         ax.plot(steps, mean, marker="o", label=agent)
         ax.fill_between(steps, mean - std, mean + std, alpha=0.15)
     ax.axhline(goal_pct, color="grey", linestyle="--", linewidth=1, label=f"goal {goal_pct:.0f} %")
-    ax.set(xlabel="step (scan attempt)", ylabel="coverage Ψ [%]", ylim=(0, 100))
+    basis_label = {"coverable": "of the coverable surface", "surface": "of the whole surface"}
+    ax.set(xlabel="step (scan attempt)", ylabel=f"coverage Ψ [% {basis_label[basis]}]",
+           ylim=(0, 100))  # fmt: skip
     ax.grid(alpha=0.3)
     ax.legend(loc="lower right")
     fig.tight_layout()
@@ -206,6 +210,12 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--action", default="3t1r", choices=["3t1r", "3t3r"])
     p.add_argument("--reward", default="dense", choices=["dense", "sparse"])
+    p.add_argument(
+        "--goal-basis",
+        default="coverable",
+        choices=["coverable", "surface"],
+        help="Psi against the coverable ceiling (default) or the whole surface",
+    )
     p.add_argument("--out", type=Path, default=Path("runs/eval"))
     return p
 
@@ -229,6 +239,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "split": args.split,
         "action_type": args.action,
         "reward": args.reward,
+        "goal_basis": args.goal_basis,
     }
     records = evaluate(args.agent, env_kwargs, args.episodes, args.seed)
     rows = summarise(records)
@@ -247,7 +258,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         ).encode(),
     )
     atomic_write(args.out / "eval.md", f"`{command}`\n\n{table}".encode())
-    plot_coverage(records, args.out / "coverage_vs_scans.png", goal_pct=90.0)
+    plot_coverage(records, args.out / "coverage_vs_scans.png", goal_pct=90.0, basis=args.goal_basis)
     print(table)
     return 0
 

@@ -91,19 +91,28 @@ class InspectEnv(gym.Env):
     divided by 0.2 m, downsampled to ``n_points`` rows (see ``agents.env.observation``). Before the
     first scan it is all zeros.
 
+    ## Coverage Psi (``goal_basis=``)
+    - ``coverable`` (default): the measured share of the surface that ANY view of the sector can
+      measure (the part's coverage ceiling, ~76-85 % of a starter motor's whole surface; see
+      ``agents.env.ceiling``). The method's 90 % goal on the whole surface is out of reach from
+      this sector, so the goal is taken against the ceiling.
+    - ``surface``: the measured share of the whole surface (unseeable surface in the denominator).
+
     ## Reward (``reward=``)
     - ``dense``: R = delta Psi / (100 - Psi_prev) after each step (0 for an unreachable pick).
     - ``sparse``: 0 during the episode; at its end Psi / n_scans if Psi >= goal, else -1.
 
     ## Episode end
-    Terminated when coverage Psi >= ``goal_pct``; truncated after ``max_steps`` steps.
+    Terminated when Psi >= ``goal_pct``; truncated after ``max_steps`` steps.
     An unreachable pick (no IK solution, collision, no path) takes no scan but counts as a step.
 
     ## Info
-    ``coverage`` [%], ``new_coverage`` [%], ``scans``, ``steps``, ``reachable``, ``reason``,
-    ``q`` (joint configuration after the step), ``turntable_deg``, ``path_length_rad``,
-    ``path_duration_s``, ``step_time_s``, ``motor_id``, ``unreachable``
-    (unreachable picks so far).
+    ``coverage`` (Psi on the goal basis) [%], ``coverage_surface``, ``coverage_coverable``,
+    ``ceiling_pct`` (coverable share of the surface) [%], ``new_coverage`` [%], ``scans``,
+    ``steps``, ``reachable``, ``reason``, ``unreachable`` (unreachable picks so far), ``q``
+    (joint configuration after the step), ``turntable_deg``, ``path_length_rad``,
+    ``path_duration_s`` (sums over the episode), ``step_time_s`` (wall time of the step),
+    ``motor_id``.
 
     ## Arguments (``EnvConfig``)
     ``motors`` (motorgen directory; None: a default set generated once into a cache), ``split``
@@ -111,7 +120,7 @@ class InspectEnv(gym.Env):
     "sparse"), ``n_points``, ``max_steps`` (10), ``goal_pct`` (90), ``plan_paths`` (plan every move
     with OMPL; off for fast training, on in evaluation), ``scanner`` (camera model name),
     ``binning`` (pixel binning of the simulated camera), ``n_samples`` (coverage samples per part),
-    ``depth_noise``, ``cell_yaml`` (another cell layout).
+    ``depth_noise``, ``cell_yaml`` (another cell layout), ``goal_basis`` ("coverable" | "surface").
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
