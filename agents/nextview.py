@@ -4,7 +4,8 @@ A cell controller has scanned part of an unknown object and asks where to go nex
 
 1. the look-at centre of the part is estimated from the cloud
    (``agents.env.observation.p_object_centre``, the environment's own),
-2. the cloud becomes the policy's observation through ``agents.env.observation.encode_cloud``,
+2. the cloud becomes the policy's observation through ``agents.env.observation``'s
+   ``encode_observation`` (the environment's own encoding),
 3. the policy's action becomes a ``View`` and a camera pose ``T_base_camera``,
 4. the object's collision body is built from the cloud (``cell.set_object(points=...)``),
 5. ``cell.reach`` solves IK and checks collision; if the policy's own pose is not reachable, a
@@ -29,7 +30,7 @@ from scipy.spatial import ConvexHull, QhullError
 
 from agents.baselines.heuristic import HeuristicPlanner
 from agents.env.actions import MAPPERS, ActionMapper, T_base_camera, View, ViewRanges
-from agents.env.observation import encode_cloud, p_object_centre
+from agents.env.observation import encode_observation, p_object_centre
 from agents.policies import LoadedPolicy, load_policy
 from agents.scanner import CameraModel
 
@@ -158,9 +159,10 @@ class DecisionPolicy(Protocol):
     kind: str
     action_types: tuple[str, ...]
     n_points: int
+    max_steps: int
 
     def propose(
-        self, observation: np.ndarray | None, scans_done: int, mapper: ActionMapper
+        self, observation: dict[str, np.ndarray] | None, scans_done: int, mapper: ActionMapper
     ) -> np.ndarray:
         """The action in [-1, 1]^mapper.dim for this observation (None when n_points is 0)."""
         ...
@@ -176,6 +178,7 @@ class LearnedPolicy:
         self.name = policy.name
         self.action_types = (policy.action_type,)
         self.n_points = policy.n_points
+        self.max_steps = policy.max_steps
         self._lock = threading.Lock()  # one torch forward pass at a time per model
 
     def propose(self, observation: np.ndarray, scans_done: int, mapper: ActionMapper) -> np.ndarray:
@@ -215,6 +218,7 @@ class HeuristicPolicy:
     kind = "heuristic"
     action_types = tuple(MAPPERS)
     n_points = 0  # reads no observation
+    max_steps = 10
 
     def __init__(
         self,
@@ -414,7 +418,10 @@ def decide(
     obs = None
     if policy.n_points > 0:  # the heuristic reads no observation
         with clock("encode"):
-            obs = encode_cloud(points, centre, policy.n_points, rng)
+            # the service never returns an unreachable view: steps and scans are both scans_done
+            obs = encode_observation(
+                points, centre, policy.n_points, rng, scans_done, scans_done, policy.max_steps
+            )
     with clock("policy"):
         action = policy.propose(obs, scans_done, mapper)
     action = np.clip(np.asarray(action, dtype=np.float32).reshape(-1), -1.0, 1.0)

@@ -95,6 +95,10 @@ DEFAULT_HYPER: dict[str, dict[str, Any]] = {
     },
 }
 
+# PPO's Gaussian starts at std 1 in action units, which clips a third of each component's samples
+# onto the box faces (r = 1.1 m, phi = 45 deg, ...) where most poses are out of reach: start at 0.6.
+ALGO_POLICY_KWARGS: dict[str, dict[str, Any]] = {"sac": {}, "ppo": {"log_std_init": -0.5}}
+
 DEFAULT_ENV: dict[str, Any] = {
     "action_type": "3t1r",
     "reward": "dense",
@@ -172,9 +176,10 @@ def _build_model(config: TrainConfig, env: Any, run_dir: Path) -> Any:
         "features_extractor_kwargs": {"stage1": config.stage1, "stage2": config.stage2},
         "net_arch": list(config.net_arch),
         "share_features_extractor": True,
+        **ALGO_POLICY_KWARGS[config.algo],
     }
     return ALGORITHMS[config.algo](
-        "MlpPolicy",
+        "MultiInputPolicy",
         env,
         policy_kwargs=policy_kwargs,
         seed=config.seed,

@@ -31,6 +31,7 @@ class FixedPolicy:
     kind = "heuristic"
     action_types = ("3t1r",)
     n_points = 64
+    max_steps = 10
 
     def __init__(self, view: View) -> None:
         self.name = "fixed"
@@ -165,11 +166,15 @@ def test_a_learned_policy_in_the_folder_is_offered_and_decides(tmp_path, station
     import gymnasium as gym
     from stable_baselines3 import PPO
 
+    from agents.env.observation import observation_space as make_space
+
     class _Shape(gym.Env):
-        observation_space = gym.spaces.Box(-2.0, 2.0, (64, 3), dtype=np.float32)
+        observation_space = make_space(64)
         action_space = gym.spaces.Box(-1.0, 1.0, (4,), dtype=np.float32)
 
-    PPO("MlpPolicy", _Shape(), n_steps=8, batch_size=8, device="cpu").save(tmp_path / "tiny.zip")
+    PPO("MultiInputPolicy", _Shape(), n_steps=8, batch_size=8, device="cpu").save(
+        tmp_path / "tiny.zip"
+    )
     config = {"algo": "ppo", "env": {"action_type": "3t1r", "n_points": 64}}
     (tmp_path / "tiny.json").write_text(json.dumps(config))
     policies = discover_policies(CAMERA, RANGES, tmp_path)

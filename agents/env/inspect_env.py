@@ -14,7 +14,7 @@ from agents.cell import Cell
 from agents.env.actions import MAPPERS, T_base_camera, View, ViewRanges
 from agents.env.motor_assets import MotorAssets
 from agents.env.motors import MotorSet
-from agents.env.observation import OBS_CLIP, encode_cloud
+from agents.env.observation import encode_observation, observation_space
 from agents.env.rewards import REWARDS, RewardInput
 from agents.scanner import CameraModel, acquire
 
@@ -86,10 +86,12 @@ class InspectEnv(gym.Env):
 
     phi = 90 deg faces the robot. The camera looks at the part's centre, roll fixed (gamma = 0).
 
-    ## Observation: Box(-2, 2, (n_points, 3), float32)
-    The cumulative point cloud of the episode in the object frame, relative to the part's centre,
-    divided by 0.2 m, downsampled to ``n_points`` rows (see ``agents.env.observation``). Before the
-    first scan it is all zeros.
+    ## Observation: Dict
+    - ``cloud``: Box(-2, 2, (n_points, 3), float32): the cumulative point cloud of the episode in
+      the object frame, relative to the part's centre, divided by 0.2 m, downsampled to
+      ``n_points`` rows (see ``agents.env.observation``). Before the first scan it is all zeros.
+    - ``progress``: Box(0, 1, (2,), float32): [steps, scans] / max_steps (an unreachable pick
+      changes the state, so a deterministic policy cannot loop on it).
 
     ## Coverage Psi (``goal_basis=``)
     - ``coverable`` (default): the measured share of the surface that ANY view of the sector can
@@ -135,9 +137,7 @@ class InspectEnv(gym.Env):
         self.ranges = ViewRanges(r_m=(self.camera.min_distance_m, self.camera.max_distance_m))
         self.motors = MotorSet(Path(cfg.motors) if cfg.motors else _default_motor_dir(), cfg.split)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (self.mapper.dim,), dtype=np.float32)
-        self.observation_space = gym.spaces.Box(
-            -OBS_CLIP, OBS_CLIP, (cfg.n_points, 3), dtype=np.float32
-        )
+        self.observation_space = observation_space(cfg.n_points)
         self._assets: dict[int, MotorAssets] = {}
         self._motor_index = -1
         self._clear_episode()
@@ -292,9 +292,15 @@ class InspectEnv(gym.Env):
         )
         return (T_turntable_object0 @ np.append(self.assets.p_object_centre, 1.0))[:3]
 
-    def _observation(self) -> np.ndarray:
-        return encode_cloud(
-            self.cloud(), self.assets.p_object_centre, self.config.n_points, self.np_random
+    def _observation(self) -> dict[str, np.ndarray]:
+        return encode_observation(
+            self.cloud(),
+            self.assets.p_object_centre,
+            self.config.n_points,
+            self.np_random,
+            self.steps,
+            self.scans,
+            self.config.max_steps,
         )
 
     def _info(self, reachable: bool, reason: str, new_pct: float) -> dict[str, Any]:

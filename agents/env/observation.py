@@ -1,10 +1,18 @@
-"""The agent's state: the cumulative point cloud, downsampled to a fixed size and normalised.
+"""The agent's state: the cumulative point cloud, downsampled to a fixed size and normalised,
+and the episode's progress.
 
 Frame and normalisation: points are expressed in the OBJECT frame (the part's own frame, which
 turns with the table), relative to the look-at centre of the part, divided by ``OBS_SCALE_M`` and
 clipped to +-``OBS_CLIP``. The object frame makes the state independent of the table angle at which
 a point was captured, and matches what the service receives from a cell controller
 (``frame="object"``). The scale is fixed, not per cloud, so the agent sees the part's true size.
+
+Progress: ``[steps / max_steps, scans / max_steps]``. The cloud alone is not a Markov state: an
+unreachable pick takes no scan, so the cloud does not change, and a deterministic policy that
+picked an unreachable view would pick it again until the step budget runs out (observed in
+training). With the step count in the state, the state changes with every pick, and the time
+limit becomes part of it (Pardo et al., "Time Limits in Reinforcement Learning", 2018). The
+service passes ``scans_done`` for both (it never returns an unreachable view).
 
 Empty state: before the first successful scan (at reset, or after only unreachable picks) the
 observation is all zeros: every slot at the look-at centre. A real cloud never collapses to a single
@@ -14,11 +22,20 @@ drawn with replacement (duplicates do not change a max-pooled point feature).
 
 from __future__ import annotations
 
+import gymnasium as gym
 import numpy as np
 
 from agents.scanner import fixed_size
 
-__all__ = ["NOMINAL_HEIGHT_M", "OBS_CLIP", "OBS_SCALE_M", "encode_cloud", "p_object_centre"]
+__all__ = [
+    "NOMINAL_HEIGHT_M",
+    "OBS_CLIP",
+    "OBS_SCALE_M",
+    "encode_cloud",
+    "encode_observation",
+    "observation_space",
+    "p_object_centre",
+]
 
 OBS_SCALE_M = 0.2  # half the length of a large starter motor [m]
 OBS_CLIP = 2.0
@@ -65,3 +82,40 @@ def encode_cloud(
     sampled = fixed_size(points_object, n_points, rng)
     normalised = (sampled - p_object_centre) / OBS_SCALE_M
     return np.clip(normalised, -OBS_CLIP, OBS_CLIP).astype(np.float32)
+
+
+def observation_space(n_points: int) -> gym.spaces.Dict:
+    """The observation space: ``cloud`` (n_points, 3) and ``progress`` (2,)."""
+    return gym.spaces.Dict(
+        {
+            "cloud": gym.spaces.Box(-OBS_CLIP, OBS_CLIP, (n_points, 3), dtype=np.float32),
+            "progress": gym.spaces.Box(0.0, 1.0, (2,), dtype=np.float32),
+        }
+    )
+
+
+def encode_observation(
+    points_object: np.ndarray,
+    p_object_centre: np.ndarray,
+    n_points: int,
+    rng: np.random.Generator,
+    steps: int,
+    scans: int,
+    max_steps: int,
+) -> dict[str, np.ndarray]:
+    """The observation of ``observation_space(n_points)``: the encoded cloud and the progress.
+
+    Args:
+        points_object: (M, 3) captured points in the object frame [m]; M may be 0.
+        p_object_centre: the look-at centre of the part in the object frame [m].
+        n_points: rows of the cloud.
+        rng: the sampler's random generator.
+        steps: picks so far in the episode (reachable or not).
+        scans: acquisitions so far.
+        max_steps: the episode's step budget.
+    """
+    progress = np.clip(np.array([steps, scans], dtype=np.float32) / max_steps, 0.0, 1.0)
+    return {
+        "cloud": encode_cloud(points_object, p_object_centre, n_points, rng),
+        "progress": progress,
+    }

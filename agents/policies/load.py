@@ -50,8 +50,13 @@ class LoadedPolicy:
     def n_points(self) -> int:
         return int(self.config["env"]["n_points"])
 
-    def act(self, observation: np.ndarray) -> np.ndarray:
-        """Deterministic action for one (n_points, 3) observation."""
+    @property
+    def max_steps(self) -> int:
+        """The step budget of the episodes it was trained on (its progress feature's scale)."""
+        return int(self.config["env"].get("max_steps", 10))
+
+    def act(self, observation: dict[str, np.ndarray]) -> np.ndarray:
+        """Deterministic action for one observation of ``agents.env.observation_space``."""
         action, _ = self.model.predict(observation, deterministic=True)
         return np.asarray(action, dtype=np.float32)
 
@@ -78,9 +83,10 @@ def load_policy(path: str | Path) -> LoadedPolicy:
         raise PolicyError(f"{config_path}: algo {algo!r} must be one of {sorted(ALGORITHMS)}")
     model = ALGORITHMS[algo].load(path, device="cpu")
     expected = (int(config["env"]["n_points"]), 3)
-    if tuple(model.observation_space.shape) != expected:
+    cloud_space = getattr(model.observation_space, "spaces", {}).get("cloud")
+    if cloud_space is None or tuple(cloud_space.shape) != expected:
         raise PolicyError(
-            f"{path}: observation shape {model.observation_space.shape} != config {expected}"
+            f"{path}: observation {model.observation_space} does not hold a cloud of {expected}"
         )
     return LoadedPolicy(path.stem, model, config)
 
@@ -108,5 +114,5 @@ class PolicyPlanner:
                 f"the environment expects {env.config.action_type}"
             )
 
-    def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
+    def act(self, obs: dict[str, np.ndarray], info: dict[str, Any]) -> np.ndarray:
         return self.policy.act(obs)

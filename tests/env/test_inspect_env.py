@@ -47,21 +47,24 @@ def test_env_passes_the_gymnasium_and_sb3_checkers(motor_dir):
 def test_first_observation_is_the_empty_cloud_and_later_ones_stay_in_bounds(make):
     env = make()
     obs, info = env.reset(seed=1)
-    assert obs.shape == (512, 3) and not obs.any()
+    assert obs["cloud"].shape == (512, 3) and not obs["cloud"].any()
+    np.testing.assert_array_equal(obs["progress"], [0.0, 0.0])
     assert info["coverage"] == 0.0 and info["scans"] == 0
     obs, *_, info = env.step(_reachable_action(env))
     assert info["reachable"] and info["scans"] == 1 and info["coverage"] > 0
-    assert np.abs(obs).max() <= 2.0 and obs.std(axis=0).min() > 0.01
+    cloud = obs["cloud"]
+    assert np.abs(cloud).max() <= 2.0 and cloud.std(axis=0).min() > 0.01
+    np.testing.assert_allclose(obs["progress"], [0.1, 0.1])
 
 
 def test_same_seed_gives_the_same_episode(make):
     def episode(env):
         obs, _ = env.reset(seed=7)
-        out = [obs]
+        out = [*obs.values()]
         rng = np.random.default_rng(0)
         for _ in range(4):
             obs, reward, *_, info = env.step(rng.uniform(-1, 1, 4).astype(np.float32))
-            out += [obs, np.array([reward, info["coverage"]])]
+            out += [*obs.values(), np.array([reward, info["coverage"]])]
         return out
 
     for a, b in zip(episode(make()), episode(make()), strict=True):
@@ -101,14 +104,15 @@ def test_episode_is_truncated_after_max_steps(make):
     assert flags == [(False, False), (False, False), (False, True)]
 
 
-def test_unreachable_pick_takes_no_scan_but_counts_as_a_step(make):
+def test_unreachable_pick_takes_no_scan_but_counts_as_a_step_in_the_state(make):
     env = make()
     obs0, _ = env.reset(seed=2)
     obs, reward, _terminated, _truncated, info = env.step(_unreachable_action(env))
     assert not info["reachable"] and info["reason"] != "ok"
     assert (info["scans"], info["steps"], info["unreachable"]) == (0, 1, 1)
     assert reward == 0.0 and info["coverage"] == 0.0
-    np.testing.assert_array_equal(obs, obs0)
+    np.testing.assert_array_equal(obs["cloud"], obs0["cloud"])
+    np.testing.assert_allclose(obs["progress"], [0.1, 0.0])  # the state still changes
 
 
 def test_env_pickles_mid_episode_and_continues_identically(make):
@@ -119,7 +123,7 @@ def test_env_pickles_mid_episode_and_continues_identically(make):
     assert isinstance(clone, InspectEnv)
     a = env.step(_reachable_action(env, 200.0))
     b = clone.step(_reachable_action(clone, 200.0))
-    np.testing.assert_array_equal(a[0], b[0])
+    np.testing.assert_array_equal(a[0]["cloud"], b[0]["cloud"])
     assert a[1:4] == b[1:4] and a[4]["coverage"] == b[4]["coverage"]
 
 

@@ -38,3 +38,14 @@ def test_pcn_global_feature_is_concatenated_back_onto_each_point():
 def test_pcn_rejects_observations_that_are_not_point_clouds():
     with pytest.raises(ValueError, match=r"\(N, 3\)"):
         PCNExtractor(gym.spaces.Box(-1, 1, (64, 4), np.float32))
+
+
+def test_pcn_appends_the_progress_vector_of_a_dict_observation():
+    from agents.env.observation import observation_space
+
+    torch.manual_seed(0)
+    extractor = PCNExtractor(observation_space(32), (8, 16), (24, 20))
+    obs = {"cloud": torch.randn(2, 32, 3), "progress": torch.tensor([[0.1, 0.1], [0.5, 0.3]])}
+    features = extractor(obs)
+    assert features.shape == (2, 22) and extractor.features_dim == 22
+    torch.testing.assert_close(features[:, 20:], obs["progress"])

@@ -37,8 +37,8 @@ def test_a_short_training_run_saves_a_policy_that_loads_and_acts(algo, motor_dir
     final = train(_config(algo, motor_dir), tmp_path)
     policy = load_policy(final)
     assert policy.action_type == "3t1r" and policy.n_points == 64
-    obs = np.random.default_rng(0).uniform(-1, 1, (64, 3)).astype(np.float32)
-    action = policy.act(obs)
+    cloud = np.random.default_rng(0).uniform(-1, 1, (64, 3)).astype(np.float32)
+    action = policy.act({"cloud": cloud, "progress": np.array([0.2, 0.1], dtype=np.float32)})
     assert action.shape == (4,) and np.all(np.abs(action) <= 1.0)
     for name in ("config.json", "progress.csv", "curves.png", "checkpoints/latest.zip"):
         assert (tmp_path / name).is_file(), name
