@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from agents.env.actions import View
+from agents.scanner.reachable import greedy_cover
 
 if TYPE_CHECKING:
     from agents.env import InspectEnv
@@ -89,22 +90,9 @@ class SetCoverPlanner:
 
 
 def _greedy_cover(masks: list[np.ndarray], covered: np.ndarray, env: InspectEnv) -> list[int]:
-    """Indices of views picked by marginal gain on the samples that count towards the goal.
-
-    Samples are equal-area, so counts are areas.
-    """
+    """Indices of views picked by marginal gain on the samples that count towards the goal."""
     if not masks:
         return []
     counted = env.counted_samples()
-    stack = np.stack(masks) & counted
-    covered = covered & counted
     goal = env.config.goal_pct / 100.0 * np.count_nonzero(counted)
-    picked: list[int] = []
-    while len(picked) < env.config.max_steps and np.count_nonzero(covered) < goal:
-        gains = np.count_nonzero(stack & ~covered, axis=1)
-        best = int(np.argmax(gains))
-        if gains[best] == 0:
-            break
-        picked.append(best)
-        covered |= stack[best]
-    return picked
+    return greedy_cover(np.stack(masks) & counted, covered & counted, goal, env.config.max_steps)

@@ -17,7 +17,7 @@ from agents.scanner.errors import (
     ScannerError,
 )
 from agents.scanner.raycast import Hits, RayScene, embree_available, require_embree
-from agents.scanner.reachable import ReachableCoverage, SectorGrid, best_reachable_coverage
+from agents.scanner.reachable import ReachableCoverage, SectorGrid, best_reachable_coverage, greedy_cover
 from agents.scanner.views import SectorView, sector_views
 from agents.scanner.visibility import visible
 
@@ -43,6 +43,7 @@ __all__ = [
     "clamp_occluder",
     "embree_available",
     "fixed_size",
+    "greedy_cover",
     "look_at",
     "require_embree",
     "rot_z",

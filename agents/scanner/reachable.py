@@ -72,9 +72,38 @@ def best_reachable_coverage(
     """
     masks = np.stack([coverage.visible_mask(v.T_object_camera) for v in views])
     union = masks.any(axis=0)
-    greedy, covered = [], np.zeros(coverage.n_samples, dtype=bool)
-    for _ in range(min(greedy_steps, len(views))):
-        gains = np.count_nonzero(masks & ~covered, axis=1)
-        covered |= masks[int(np.argmax(gains))]
+    covered = np.zeros(coverage.n_samples, dtype=bool)
+    greedy = []
+    for pick in greedy_cover(masks, covered, goal_count=coverage.n_samples, max_picks=greedy_steps):
+        covered |= masks[pick]
         greedy.append(100.0 * covered.mean())
     return ReachableCoverage(100.0 * float(union.mean()), len(views), greedy)
+
+
+def greedy_cover(
+    masks: np.ndarray, covered: np.ndarray, goal_count: float, max_picks: int
+) -> list[int]:
+    """Greedy set cover: views picked by marginal gain until ``goal_count`` samples are covered.
+
+    The classic approximation of the set covering problem (within ln n of the optimum). Samples
+    are equal-area, so counts are areas. Stops early when no view adds anything.
+
+    Args:
+        masks: (V, S) bool, which samples each candidate view covers.
+        covered: (S,) bool, samples already covered (not changed).
+        goal_count: stop once this many samples are covered.
+        max_picks: at most this many views.
+
+    Returns:
+        Indices into ``masks``, in the order picked.
+    """
+    covered = covered.copy()
+    picked: list[int] = []
+    while len(picked) < max_picks and np.count_nonzero(covered) < goal_count:
+        gains = np.count_nonzero(masks & ~covered, axis=1)
+        best = int(np.argmax(gains))
+        if gains[best] == 0:
+            break
+        picked.append(best)
+        covered |= masks[best]
+    return picked
