@@ -17,7 +17,12 @@ from agents.scanner.errors import (
     ScannerError,
 )
 from agents.scanner.raycast import Hits, RayScene, embree_available, require_embree
-from agents.scanner.reachable import ReachableCoverage, SectorGrid, best_reachable_coverage, greedy_cover
+from agents.scanner.reachable import (
+    ReachableCoverage,
+    SectorGrid,
+    best_reachable_coverage,
+    greedy_cover,
+)
 from agents.scanner.views import SectorView, sector_views
 from agents.scanner.visibility import visible
 
