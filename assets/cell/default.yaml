@@ -5,7 +5,7 @@
 robot:
   urdf: ../ur10e/ur10e.urdf          # relative to this file
   # Home: camera 0.6 m from the look-at point, phi 90, theta 40 deg (computed with Cell.reach).
-  home_deg: [31.2, -49.3, -115.4, -70.8, 68.3, 115.3]
+  home_deg: [22.8, -61.0, -111.4, -60.7, 73.2, 108.0]
   # UR publishes no acceleration limits; assumed value, see docs/cell.md.
   acceleration_deg_s2: [200.0, 200.0, 300.0, 300.0, 300.0, 300.0]
   # Link collision primitives: capsules between two points of the link's DH frame, radius of
@@ -34,7 +34,10 @@ table:
   centre: [0.45, 0.0, -0.025]
 turntable:
   # T_base_turntable: centre of the top face; yaw 90 deg makes turntable +y point at the robot.
-  xyz: [0.90, 0.0, 0.10]
+  # 1.0 m (not 0.8-0.9): at 0.9 m the centre of the action box (phi 90, theta 45, r 0.73 m) put
+  # the wrist inside the base's unreachable cylinder; at 1.0 m 93 % of the central half of the
+  # action box is reachable (81 % at 0.9 m), measured with Cell.reach (docs/cell.md).
+  xyz: [1.00, 0.0, 0.10]
   rpy: [0.0, 0.0, 90.0]
   radius: 0.20
   height: 0.10                          # cylinder from the table top to the top face

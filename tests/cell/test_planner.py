@@ -47,7 +47,7 @@ def test_planned_paths_start_and_end_where_asked_and_pass_a_dense_recheck(motor_
 def test_planner_goes_around_an_obstacle_when_the_straight_line_collides(motor_cell):
     # Two views on opposite sides of the object with different shoulder branches: search
     # deterministically for a pair whose straight joint line is blocked.
-    goals = _goals(motor_cell, 40, seed=2)
+    goals = _goals(motor_cell, 200, seed=2)
     for (qa, da), (qb, _) in zip(goals[::2], goals[1::2], strict=True):
         if motor_cell.is_valid(qb, da) and not motor_cell.check_path(np.stack([qa, qb]), da):
             res = motor_cell.plan(qa, qb, da)
