@@ -20,8 +20,10 @@ COPY agents agents
 COPY vppservice vppservice
 COPY assets assets
 # Editable, so the code finds assets/ (cell YAML, URDF, scanners, policies) beside it in /app.
-# The CPU index keeps pip from pulling torch's multi-GB CUDA build.
-RUN pip install --extra-index-url https://download.pytorch.org/whl/cpu -e . \
+# The service runs on the CPU: point PIP_EXTRA_INDEX_URL at a CPU-only torch wheel index
+# (docker compose build --build-arg PIP_EXTRA_INDEX_URL=...) to avoid torch's multi-GB CUDA build.
+ARG PIP_EXTRA_INDEX_URL=""
+RUN PIP_EXTRA_INDEX_URL="${PIP_EXTRA_INDEX_URL}" pip install -e . \
     && mkdir -p /app/assets/policies \
     && chown -R vpp:vpp /app
 
