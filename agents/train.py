@@ -2,7 +2,7 @@
 
 ``vpp-train --algo sac --action 3t1r --reward dense --steps 30000 --motors out/ --out runs/sac``
 writes into ``runs/sac/``: ``config.json`` (everything needed to reproduce the run),
-``tb/`` (TensorBoard), ``progress.csv``, ``checkpoints/latest.zip`` (+ the replay buffer for SAC;
+TensorBoard event files (``tensorboard --logdir runs``), ``progress.csv``, ``checkpoints/latest.zip`` (+ the replay buffer for SAC;
 ``--resume`` continues from it), ``best.zip`` (best held-out evaluation), ``final.zip`` and
 ``curves.png``. Each ``.zip`` gets its ``.json`` config beside it, which ``load_policy`` needs.
 
