@@ -4,7 +4,8 @@
 writes into ``runs/sac/``: ``config.json`` (everything needed to reproduce the run), TensorBoard
 event files (``tensorboard --logdir runs``), ``progress.csv``, ``checkpoints/latest.zip`` (+ the
 replay buffer for SAC; ``--resume`` continues from it), ``best.zip`` (best held-out
-evaluation), ``final.zip`` and ``curves.png``. Each ``.zip`` gets its ``.json`` config beside it, which ``load_policy`` needs.
+evaluation), ``final.zip`` and ``curves.png``. Each ``.zip`` gets its ``.json`` config beside
+it, which ``load_policy`` needs.
 
 The defaults are sized for 2 CPU cores and no GPU: a small PCN (two shared MLP stages), 256 points,
 small batches and a replay buffer that fits in memory.
