@@ -29,7 +29,14 @@ import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
 from agents.baselines.heuristic import HeuristicPlanner
-from agents.env.actions import MAPPERS, ActionMapper, T_base_camera, View, ViewRanges
+from agents.env.actions import (
+    MAPPERS,
+    ActionMapper,
+    T_base_camera,
+    View,
+    ViewRanges,
+    absolute_view,
+)
 from agents.env.observation import encode_observation, p_object_centre
 from agents.policies import LoadedPolicy, load_policy
 from agents.scanner import CameraModel
@@ -160,6 +167,7 @@ class DecisionPolicy(Protocol):
     action_types: tuple[str, ...]
     n_points: int
     max_steps: int
+    turntable: str  # "absolute" or "relative": how its actions' table component is read
 
     def propose(
         self, observation: dict[str, np.ndarray] | None, scans_done: int, mapper: ActionMapper
@@ -179,22 +187,12 @@ class LearnedPolicy:
         self.action_types = (policy.action_type,)
         self.n_points = policy.n_points
         self.max_steps = policy.max_steps
+        self.turntable = policy.turntable
         self._lock = threading.Lock()  # one torch forward pass at a time per model
 
     def propose(self, observation: np.ndarray, scans_done: int, mapper: ActionMapper) -> np.ndarray:
         with self._lock:
             return self.policy.act(observation)
-
-
-class _HeuristicContext(NamedTuple):
-    """The part of an environment ``HeuristicPlanner.begin_episode`` reads."""
-
-    camera: CameraModel
-    mapper: ActionMapper
-    ranges: ViewRanges
-
-
-_NO_OBS = np.zeros((0, 3), dtype=np.float32)
 
 
 # The published heuristic's six views, then a second ring lower down (theta 67.5 deg, the sector's
@@ -219,6 +217,7 @@ class HeuristicPolicy:
     action_types = tuple(MAPPERS)
     n_points = 0  # reads no observation
     max_steps = 10
+    turntable = "absolute"  # its views name the table angle to turn to
 
     def __init__(
         self,
@@ -227,12 +226,11 @@ class HeuristicPolicy:
         rings: tuple[HeuristicPlanner, ...] = DEFAULT_RINGS,
     ) -> None:
         self.name = rings[0].name
-        self._actions: dict[str, list[np.ndarray]] = {name: [] for name in MAPPERS}
-        for name, mapper in MAPPERS.items():
-            for planner in rings:
-                planner.begin_episode(_HeuristicContext(camera, mapper, ranges), seed=0)
-                while (action := planner.act(_NO_OBS, {})) is not None:
-                    self._actions[name].append(action)
+        views = [v for ring in rings for v in ring.views(camera.focus_distance_m)]
+        self._actions = {
+            name: [mapper.to_action(view, ranges) for view in views]
+            for name, mapper in MAPPERS.items()
+        }
 
     def propose(self, observation: np.ndarray, scans_done: int, mapper: ActionMapper) -> np.ndarray:
         actions = self._actions[mapper.name]
@@ -380,6 +378,7 @@ def decide(
     ranges: ViewRanges,
     action_type: str | None = None,
     fallback: FallbackConfig = DEFAULT_FALLBACK,
+    turntable_deg: float = 0.0,
 ) -> Decision:
     """The next reachable view with its planned, timed path.
 
@@ -395,6 +394,8 @@ def decide(
         ranges: action ranges (r over the scanner's working distance).
         action_type: "3t1r" | "3t3r"; None: the policy's first variant.
         fallback: the bounded search when the policy's view is not reachable.
+        turntable_deg: the table's current angle [deg] (relative-turn policies turn from it and
+            observe the cloud in the table-aligned frame).
 
     Returns:
         The decision.
@@ -419,8 +420,16 @@ def decide(
     if policy.n_points > 0:  # the heuristic reads no observation
         with clock("encode"):
             # the service never returns an unreachable view: steps and scans are both scans_done
+            yaw_deg = turntable_deg if policy.turntable == "relative" else 0.0
             obs = encode_observation(
-                points, centre, policy.n_points, rng, scans_done, scans_done, policy.max_steps
+                points,
+                centre,
+                policy.n_points,
+                rng,
+                scans_done,
+                scans_done,
+                policy.max_steps,
+                yaw_deg,
             )
     with clock("policy"):
         action = policy.propose(obs, scans_done, mapper)
@@ -430,7 +439,7 @@ def decide(
 
     reason, tried, plans = "none", 0, 0
     for k, candidate in enumerate(_candidates(action, fallback)):
-        view = mapper.to_view(candidate, ranges)
+        view = absolute_view(mapper.to_view(candidate, ranges), policy.turntable, turntable_deg)
         tried += 1
         T_base_camera, reach = _reach(cell, view, centre, q_current, clock)
         if not reach.ok:

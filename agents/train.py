@@ -102,6 +102,7 @@ ALGO_POLICY_KWARGS: dict[str, dict[str, Any]] = {"sac": {}, "ppo": {"log_std_ini
 
 DEFAULT_ENV: dict[str, Any] = {
     "action_type": "3t1r",
+    "turntable": "relative",
     "reward": "dense",
     "n_points": 256,
     "plan_paths": False,
@@ -244,6 +245,12 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--algo", choices=sorted(ALGORITHMS), default="sac")
     p.add_argument("--action", choices=["3t1r", "3t3r"], default="3t1r")
     p.add_argument("--reward", choices=["dense", "sparse"], default="dense")
+    p.add_argument(
+        "--turntable",
+        choices=["relative", "absolute"],
+        default="relative",
+        help="table action: turn by (default) or turn to (the published definition)",
+    )
     p.add_argument("--steps", type=int, default=TrainConfig.steps)
     p.add_argument(
         "--motors", type=Path, default=None, help="motorgen directory (default: built-in)"
@@ -289,6 +296,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     env = {
         **DEFAULT_ENV,
         "action_type": args.action,
+        "turntable": args.turntable,
         "reward": args.reward,
         "n_points": args.n_points,
         "motors": str(args.motors) if args.motors else None,

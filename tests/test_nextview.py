@@ -32,6 +32,7 @@ class FixedPolicy:
     action_types = ("3t1r",)
     n_points = 64
     max_steps = 10
+    turntable = "absolute"
 
     def __init__(self, view: View) -> None:
         self.name = "fixed"

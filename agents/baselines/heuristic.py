@@ -42,15 +42,20 @@ class HeuristicPlanner:
         if n_views < 1:
             raise ValueError(f"n_views = {n_views} must be >= 1")
         self.phi_deg, self.theta_deg, self.r_m, self.n_views = phi_deg, theta_deg, r_m, n_views
-        self._actions: list[np.ndarray] = []
+        self._views: list[View] = []
+        self._env: InspectEnv | None = None
+
+    def views(self, focus_distance_m: float) -> list[View]:
+        """The fixed views: one pose, the table at 0, 360 / n, ... deg (absolute)."""
+        r_m = self.r_m if self.r_m is not None else focus_distance_m
+        step_deg = 360.0 / self.n_views
+        return [View(self.phi_deg, self.theta_deg, r_m, k * step_deg) for k in range(self.n_views)]
 
     def begin_episode(self, env: InspectEnv, seed: int) -> None:
-        r_m = self.r_m if self.r_m is not None else env.camera.focus_distance_m
-        step_deg = 360.0 / self.n_views
-        self._actions = [
-            env.mapper.to_action(View(self.phi_deg, self.theta_deg, r_m, k * step_deg), env.ranges)
-            for k in range(self.n_views)
-        ]
+        self._env = env
+        self._views = self.views(env.camera.focus_distance_m)
 
-    def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray | None:
-        return self._actions.pop(0) if self._actions else None
+    def act(self, obs: Any, info: dict[str, Any]) -> np.ndarray | None:
+        if not self._views or self._env is None:
+            return None
+        return self._env.action_for(self._views.pop(0))

@@ -65,7 +65,8 @@ class SetCoverPlanner:
 
     def __init__(self, grid: SetCoverGrid | None = None) -> None:
         self.grid = grid or SetCoverGrid()
-        self._actions: list[np.ndarray] = []
+        self._views: list[View] = []
+        self._env: InspectEnv | None = None
         self.last_plan_time_s = 0.0
         self.last_candidates = (0, 0)
 
@@ -79,14 +80,14 @@ class SetCoverPlanner:
                 views.append(view)
                 masks.append(mask)
         self.last_candidates = (len(views), len(candidates))
-        self._actions = [
-            env.mapper.to_action(views[i], env.ranges)
-            for i in _greedy_cover(masks, env.assets.coverage.covered, env)
-        ]
+        self._views = [views[i] for i in _greedy_cover(masks, env.assets.coverage.covered, env)]
+        self._env = env
         self.last_plan_time_s = time.perf_counter() - t0
 
-    def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray | None:
-        return self._actions.pop(0) if self._actions else None
+    def act(self, obs: Any, info: dict[str, Any]) -> np.ndarray | None:
+        if not self._views or self._env is None:
+            return None
+        return self._env.action_for(self._views.pop(0))
 
 
 def _greedy_cover(masks: list[np.ndarray], covered: np.ndarray, env: InspectEnv) -> list[int]:

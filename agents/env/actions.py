@@ -174,3 +174,32 @@ def T_base_camera(cell: Cell, view: View, p_object_centre_m: np.ndarray) -> np.n
     """
     lookat = p_turntable_lookat(cell, p_object_centre_m)
     return cell.T_base_turntable @ view.T_turntable_camera(lookat)
+
+
+# How an action's table component is read: as the table angle to turn to ("absolute", the
+# published definition), or as the rotation to add to the current angle ("relative", the same
+# 0..360 deg range). Relative turns make "keep turning by ~100 deg" one constant action, and
+# with the observation expressed in the table-aligned frame (agents.env.observation) the state
+# says which side of the part faces the cell: the variant our learned policies use.
+TURNTABLE_MODES = ("absolute", "relative")
+
+
+def absolute_view(view: View, mode: str, current_deg: float) -> View:
+    """The view with its table angle made absolute [deg, 0..360)."""
+    if mode == "absolute":
+        return view
+    if mode != "relative":
+        raise ValueError(f"turntable mode {mode!r} must be one of {TURNTABLE_MODES}")
+    return view._replace(turntable_deg=float((current_deg + view.turntable_deg) % 360.0))
+
+
+def action_for_view(
+    mapper: ActionMapper, view: View, ranges: ViewRanges, mode: str, current_deg: float
+) -> np.ndarray:
+    """The action that realises an absolute view from the current table angle (inverse of
+    ``absolute_view`` after ``mapper.to_view``)."""
+    if mode == "relative":
+        view = view._replace(turntable_deg=float((view.turntable_deg - current_deg) % 360.0))
+    elif mode != "absolute":
+        raise ValueError(f"turntable mode {mode!r} must be one of {TURNTABLE_MODES}")
+    return mapper.to_action(view, ranges)

@@ -11,7 +11,15 @@ import gymnasium as gym
 import numpy as np
 
 from agents.cell import Cell
-from agents.env.actions import MAPPERS, T_base_camera, View, ViewRanges
+from agents.env.actions import (
+    MAPPERS,
+    TURNTABLE_MODES,
+    T_base_camera,
+    View,
+    ViewRanges,
+    absolute_view,
+    action_for_view,
+)
 from agents.env.motor_assets import MotorAssets
 from agents.env.motors import MotorSet
 from agents.env.observation import encode_observation, observation_space
@@ -42,6 +50,7 @@ class EnvConfig:
     depth_noise: bool = True
     cell_yaml: str | None = None
     goal_basis: str = "coverable"
+    turntable: str = "relative"
 
     def __post_init__(self) -> None:
         if self.action_type not in MAPPERS:
@@ -51,6 +60,8 @@ class EnvConfig:
         for name, low in (("n_points", 1), ("max_steps", 1), ("binning", 1), ("n_samples", 100)):
             if int(getattr(self, name)) < low:
                 raise ValueError(f"{name} = {getattr(self, name)} must be >= {low}")
+        if self.turntable not in TURNTABLE_MODES:
+            raise ValueError(f"turntable {self.turntable!r} must be one of {TURNTABLE_MODES}")
         if self.goal_basis not in GOAL_BASES:
             raise ValueError(f"goal_basis {self.goal_basis!r} must be one of {GOAL_BASES}")
         if not 0.0 < self.goal_pct <= 100.0:
@@ -79,17 +90,22 @@ class InspectEnv(gym.Env):
     | 3t1r    | 0     | phi, azimuth from turntable +x        | 45 .. 135.5 deg  |
     |         | 1     | theta, polar angle from turntable +z  | 22.5 .. 67.5 deg |
     |         | 2     | r, distance to the look-at point      | scanner's working distance [m] |
-    |         | 3     | turntable angle                       | 0 .. 360 deg     |
+    |         | 3     | table turn (see ``turntable=``)       | 0 .. 360 deg     |
     | 3t3r    | 0-2   | phi, theta, r as above                |                  |
     |         | 3, 4  | alpha, beta: camera x / y corrections | -10 .. 10 deg    |
-    |         | 5     | turntable angle                       | 0 .. 360 deg     |
+    |         | 5     | table turn (see ``turntable=``)       | 0 .. 360 deg     |
+
+    ``turntable="relative"`` (default): the table component is the rotation added to the current
+    table angle; ``"absolute"`` (the published definition): the angle to turn to.
 
     phi = 90 deg faces the robot. The camera looks at the part's centre, roll fixed (gamma = 0).
 
     ## Observation: Dict
-    - ``cloud``: Box(-2, 2, (n_points, 3), float32): the cumulative point cloud of the episode in
-      the object frame, relative to the part's centre, divided by 0.2 m, downsampled to
-      ``n_points`` rows (see ``agents.env.observation``). Before the first scan it is all zeros.
+    - ``cloud``: Box(-2, 2, (n_points, 3), float32): the cumulative point cloud of the episode
+      relative to the part's centre, divided by 0.2 m, downsampled to ``n_points`` rows (see
+      ``agents.env.observation``), in the table-aligned frame (the object frame turned by the
+      current table angle) for relative turns, in the object frame for absolute ones. Before the
+      first scan it is all zeros.
     - ``progress``: Box(0, 1, (2,), float32): [steps, scans] / max_steps (an unreachable pick
       changes the state, so a deterministic policy cannot loop on it).
 
@@ -122,7 +138,8 @@ class InspectEnv(gym.Env):
     "sparse"), ``n_points``, ``max_steps`` (10), ``goal_pct`` (90), ``plan_paths`` (plan every move
     with OMPL; off for fast training, on in evaluation), ``scanner`` (camera model name),
     ``binning`` (pixel binning of the simulated camera), ``n_samples`` (coverage samples per part),
-    ``depth_noise``, ``cell_yaml`` (another cell layout), ``goal_basis`` ("coverable" | "surface").
+    ``depth_noise``, ``cell_yaml`` (another cell layout), ``goal_basis`` ("coverable" | "surface"),
+    ``turntable`` ("relative" | "absolute").
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
@@ -164,7 +181,9 @@ class InspectEnv(gym.Env):
         if self._motor_index < 0:
             raise RuntimeError("call reset() before step()")
         t0 = time.perf_counter()
-        view = self.mapper.to_view(action, self.ranges)
+        view = absolute_view(
+            self.mapper.to_view(action, self.ranges), self.config.turntable, self.turntable_deg
+        )
         psi_prev = self.psi
         moved = self._move_to(view)
         if moved.ok:
@@ -183,6 +202,12 @@ class InspectEnv(gym.Env):
         return self._observation(), float(reward), terminated, truncated, info
 
     # --- the parts of a step -------------------------------------------------------------------
+
+    def action_for(self, view: View) -> np.ndarray:
+        """The action that takes the absolute ``view`` from the current state (for planners that
+        think in views: the heuristic, set cover)."""
+        return action_for_view(self.mapper, view, self.ranges, self.config.turntable,
+                               self.turntable_deg)  # fmt: skip
 
     def T_base_camera(self, view: View) -> np.ndarray:
         """The camera pose a view asks for, in the robot base frame."""
@@ -301,7 +326,12 @@ class InspectEnv(gym.Env):
             self.steps,
             self.scans,
             self.config.max_steps,
+            self._obs_yaw_deg(),
         )
+
+    def _obs_yaw_deg(self) -> float:
+        """Relative turns observe in the table-aligned frame, absolute ones in the object frame."""
+        return self.turntable_deg if self.config.turntable == "relative" else 0.0
 
     def _info(self, reachable: bool, reason: str, new_pct: float) -> dict[str, Any]:
         return {

@@ -64,7 +64,11 @@ def p_object_centre(points_object: np.ndarray) -> np.ndarray:
 
 
 def encode_cloud(
-    points_object: np.ndarray, p_object_centre: np.ndarray, n_points: int, rng: np.random.Generator
+    points_object: np.ndarray,
+    p_object_centre: np.ndarray,
+    n_points: int,
+    rng: np.random.Generator,
+    yaw_deg: float = 0.0,
 ) -> np.ndarray:
     """Fixed-size, normalised observation from a cumulative cloud.
 
@@ -73,14 +77,20 @@ def encode_cloud(
         p_object_centre: the look-at centre of the part in the object frame [m].
         n_points: number of rows of the observation.
         rng: the sampler's random generator (the environment's, for determinism).
+        yaw_deg: turn the cloud by this angle about the part's vertical axis (through the centre)
+            [deg]: the table angle expresses it in the table-aligned frame (axes of the fixed
+            turntable frame, origin at the part's centre), 0 keeps the object frame.
 
     Returns:
         (n_points, 3) float32 array in [-OBS_CLIP, OBS_CLIP].
     """
     if len(points_object) == 0:
         return np.zeros((n_points, 3), dtype=np.float32)
-    sampled = fixed_size(points_object, n_points, rng)
-    normalised = (sampled - p_object_centre) / OBS_SCALE_M
+    sampled = fixed_size(points_object, n_points, rng) - p_object_centre
+    if yaw_deg:
+        c, s = np.cos(np.radians(yaw_deg)), np.sin(np.radians(yaw_deg))
+        sampled = sampled @ np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+    normalised = sampled / OBS_SCALE_M
     return np.clip(normalised, -OBS_CLIP, OBS_CLIP).astype(np.float32)
 
 
@@ -102,6 +112,7 @@ def encode_observation(
     steps: int,
     scans: int,
     max_steps: int,
+    yaw_deg: float = 0.0,
 ) -> dict[str, np.ndarray]:
     """The observation of ``observation_space(n_points)``: the encoded cloud and the progress.
 
@@ -113,9 +124,10 @@ def encode_observation(
         steps: picks so far in the episode (reachable or not).
         scans: acquisitions so far.
         max_steps: the episode's step budget.
+        yaw_deg: see ``encode_cloud`` (the table angle for the table-aligned frame).
     """
     progress = np.clip(np.array([steps, scans], dtype=np.float32) / max_steps, 0.0, 1.0)
     return {
-        "cloud": encode_cloud(points_object, p_object_centre, n_points, rng),
+        "cloud": encode_cloud(points_object, p_object_centre, n_points, rng, yaw_deg),
         "progress": progress,
     }

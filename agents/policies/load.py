@@ -55,6 +55,11 @@ class LoadedPolicy:
         """The step budget of the episodes it was trained on (its progress feature's scale)."""
         return int(self.config["env"].get("max_steps", 10))
 
+    @property
+    def turntable(self) -> str:
+        """How its table component is read ("absolute" for policies trained before the option)."""
+        return str(self.config["env"].get("turntable", "absolute"))
+
     def act(self, observation: dict[str, np.ndarray]) -> np.ndarray:
         """Deterministic action for one observation of ``agents.env.observation_space``."""
         action, _ = self.model.predict(observation, deterministic=True)
@@ -105,7 +110,8 @@ class PolicyPlanner:
     def env_kwargs(self) -> dict[str, Any]:
         """The environment arguments the policy's observation and actions assume."""
         env = self.policy.config["env"]
-        return {k: env[k] for k in ("action_type", "n_points", "scanner", "binning") if k in env}
+        keys = ("action_type", "n_points", "scanner", "binning", "turntable")
+        return {k: env[k] for k in keys if k in env} | {"turntable": self.policy.turntable}
 
     def begin_episode(self, env: InspectEnv, seed: int) -> None:
         if env.config.action_type != self.policy.action_type:

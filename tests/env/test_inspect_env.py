@@ -163,3 +163,27 @@ def test_surface_basis_uses_the_whole_surface_for_the_goal(make):
     env.reset(seed=0)
     _, _, _, _, info = env.step(_reachable_action(env))
     assert info["coverage"] == info["coverage_surface"]
+
+
+def test_relative_turns_add_to_the_table_angle_and_match_absolute_ones(make):
+    rel, ab = make(turntable="relative").unwrapped, make(turntable="absolute").unwrapped
+    rel.reset(seed=0, options={"motor_index": 1})
+    ab.reset(seed=0, options={"motor_index": 1})
+    for absolute_deg in (30.0, 150.0, 300.0):
+        view = View(90.0, 45.0, 0.6, absolute_deg)
+        *_, info_rel = rel.step(rel.action_for(view))
+        *_, info_abs = ab.step(ab.action_for(view))
+        assert info_rel["turntable_deg"] == pytest.approx(absolute_deg, abs=1e-3)
+        assert info_rel["coverage"] == info_abs["coverage"]
+
+
+def test_relative_turns_observe_the_cloud_in_the_table_aligned_frame(make):
+    rel, ab = make(turntable="relative").unwrapped, make(turntable="absolute").unwrapped
+    for env in (rel, ab):
+        env.reset(seed=0, options={"motor_index": 1})
+        env.step(env.action_for(View(90.0, 45.0, 0.6, 90.0)))
+    # same points, same sampler state: the table-aligned cloud is the object cloud turned 90 deg
+    obs_rel, obs_ab = rel._observation()["cloud"], ab._observation()["cloud"]
+    np.testing.assert_allclose(obs_rel[:, 0], -obs_ab[:, 1], atol=1e-5)
+    np.testing.assert_allclose(obs_rel[:, 1], obs_ab[:, 0], atol=1e-5)
+    np.testing.assert_allclose(obs_rel[:, 2], obs_ab[:, 2], atol=1e-6)
