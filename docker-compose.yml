@@ -8,7 +8,7 @@ services:
     environment:
       VPP_WORKERS: "2"
       VPP_CELLS: "2"
-      VPP_POLICY: heuristic            # switch to a shipped policy name when one is mounted
+      VPP_POLICY: ppo_dense_3t1r       # a shipped policy (assets/policies); "heuristic" also works
     volumes:
       - ./assets/policies:/app/assets/policies:ro
     healthcheck:

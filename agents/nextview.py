@@ -65,9 +65,9 @@ __all__ = [
 ]
 
 POLICY_DIR = Path(__file__).resolve().parents[1] / "assets" / "policies"
-# The policy the service and the demo use when none is named. Until a trained policy ships this is
-# the fixed heuristic; switching the default is this one line (or VPP_POLICY in the environment).
-DEFAULT_POLICY = "heuristic"
+# The policy the service and the demo use when none is named: the shipped PPO policy
+# (assets/policies/ppo_dense_3t1r.md); "heuristic" is the fixed stand-in. One line, or VPP_POLICY.
+DEFAULT_POLICY = "ppo_dense_3t1r"
 
 # Half-extents x, y and height z [m] of the box assumed to hold an unseen part: larger than every
 # generated motor (at most 0.265 x 0.164 x 0.174 m over seeds 0-7), so the arm keeps clear of it.

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import yaml
 
+from agents.nextview import DEFAULT_POLICY
 from vppservice.settings import ServiceSettings
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -39,4 +40,5 @@ def test_the_container_environment_configures_the_service(monkeypatch):
         monkeypatch.setenv(key, value)
     settings = ServiceSettings()
     assert (settings.host, settings.port, settings.workers) == ("0.0.0.0", 8000, 2)
-    assert str(settings.policy_dir) == "/app/assets/policies" and settings.policy == "heuristic"
+    assert str(settings.policy_dir) == "/app/assets/policies"
+    assert settings.policy == DEFAULT_POLICY  # the compose file serves the shipped default
