@@ -19,8 +19,21 @@ from agents.env import InspectEnv, View
 from agents.scanner import acquire
 
 
+def warm_up(env: InspectEnv) -> float:
+    """Build every motor's assets (BVH, samples, ceiling) once; returns seconds per motor.
+
+    This one-off cost per motor and process is not part of a step: a training process pays it
+    once per motor it meets.
+    """
+    t0 = time.perf_counter()
+    for i in range(len(env.motors)):
+        env.reset(seed=0, options={"motor_index": i})
+    return (time.perf_counter() - t0) / len(env.motors)
+
+
 def steps_per_s(env: InspectEnv, n_steps: int, seed: int) -> tuple[float, float]:
-    """(steps/s, fraction of reachable picks) over uniform random actions."""
+    """(steps/s, fraction of reachable picks) over uniform random actions, assets warm."""
+    warm_up(env)
     rng = np.random.default_rng(seed)
     env.reset(seed=seed)
     reachable = 0
@@ -64,6 +77,7 @@ def main() -> None:
     args = parser.parse_args()
     kwargs = {"motors": args.motors, "split": "all", "n_points": 256}
     fast = InspectEnv(**kwargs, plan_paths=False)
+    print(f"first reset of a motor (assets built once) {warm_up(fast):.2f} s")
     for name, ms in stage_times_ms(fast).items():
         print(f"{name:28s} {ms:8.2f} ms")
     rate, frac = steps_per_s(fast, args.steps, seed=1)

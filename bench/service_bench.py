@@ -94,7 +94,7 @@ def main() -> None:
         seq, _, seq_wall = _run(service.url, payloads, args.requests, 1)
         runs = {c: _run(service.url, payloads, args.requests, c) for c in args.concurrency}
     print(f"{args.points}-point cloud, {args.requests} requests per row, {args.workers} workers x "
-          f"{args.cells} cells, default policy {DEFAULT_POLICY!r}, scans_done 0..11 cycled")  # fmt: skip
+          f"{args.cells} cells, policy {DEFAULT_POLICY!r}, scans_done 0..11")  # fmt: skip
     base = _report("1 client (baseline)", seq, seq_wall)
     for clients, (latencies, timings, wall) in runs.items():
         rate = _report(f"{clients} concurrent clients", latencies, wall)
