@@ -183,3 +183,15 @@ def test_a_learned_policy_in_the_folder_is_offered_and_decides(tmp_path, station
     d = decide(Cell.default(), policies["tiny"], station.cloud(2048), station.q, 1, RANGES)
     assert d.policy == "tiny" and d.timings_ms["encode"] > 0.0
     assert np.allclose(d.q_path[0], station.q)
+
+
+def test_a_relative_turn_policy_turns_the_table_from_its_current_angle(station):
+    class RelativePolicy(FixedPolicy):
+        turntable = "relative"
+
+    turn = RelativePolicy(View(90, 45, 0.6, 40.0))
+    cloud = station.cloud(512)
+    d = decide(Cell.default(), turn, cloud, station.q, 1, RANGES, turntable_deg=100.0)
+    assert d.turntable_deg == pytest.approx(140.0, abs=1e-3)
+    d = decide(Cell.default(), turn, cloud, station.q, 1, RANGES, turntable_deg=350.0)
+    assert d.turntable_deg == pytest.approx(30.0, abs=1e-3)

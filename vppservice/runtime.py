@@ -128,7 +128,7 @@ class Runtime:
             try:
                 return decide(
                     cell, chosen, points, joints, scans_done, self.ranges, action_type,
-                    self.fallback,
+                    self.fallback, turntable_deg,
                 )  # fmt: skip
             except NoReachableViewError as exc:
                 # Say so when the cause is where the robot stands, not where it should go.
