@@ -102,7 +102,7 @@ def run_episode(env: Any, planner: Planner, seed: int, motor_index: int) -> Epis
     record.coverage_surface = info["coverage_surface"]
     record.scans, record.steps = info["scans"], info["steps"]
     record.unreachable = info["unreachable"]
-    record.success = record.coverage >= unwrapped.config.goal_pct
+    record.success = info["goal_reached"]
     record.path_length_rad, record.path_duration_s = (
         info["path_length_rad"],
         info["path_duration_s"],

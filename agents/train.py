@@ -119,7 +119,7 @@ class _EpisodeMetrics(BaseCallback):
                 self.logger.record_mean("rollout/ep_coverage", info["coverage"])
                 self.logger.record_mean("rollout/ep_scans", info["scans"])
                 self.logger.record_mean("rollout/ep_unreachable", info["unreachable"])
-                self.logger.record_mean("rollout/ep_success", float(info["coverage"] >= 90.0))
+                self.logger.record_mean("rollout/ep_success", float(info["goal_reached"]))
         return True
 
 

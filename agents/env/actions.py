@@ -22,10 +22,14 @@ if TYPE_CHECKING:
 
 __all__ = [
     "MAPPERS",
+    "TURNTABLE_MODES",
     "ActionMapper",
     "T_base_camera",
+    "T_turntable_object0",
     "View",
     "ViewRanges",
+    "absolute_view",
+    "action_for_view",
     "p_turntable_lookat",
 ]
 
@@ -152,14 +156,18 @@ MAPPERS: dict[str, ActionMapper] = {
 }
 
 
+def T_turntable_object0(cell: Cell) -> np.ndarray:
+    """The part's seat on the table: its pose in the (fixed) turntable frame at table angle 0."""
+    return np.linalg.solve(cell.T_base_turntable, cell.T_base_object(0.0))
+
+
 def p_turntable_lookat(cell: Cell, p_object_centre_m: np.ndarray) -> np.ndarray:
     """The look-at point in the (fixed) turntable frame: the part's centre at table angle 0.
 
     The centre lies on the table's axis (x = y = 0 in the object frame), so it does not move when
     the table turns.
     """
-    T_turntable_object0 = np.linalg.solve(cell.T_base_turntable, cell.T_base_object(0.0))
-    return (T_turntable_object0 @ np.append(p_object_centre_m, 1.0))[:3]
+    return (T_turntable_object0(cell) @ np.append(p_object_centre_m, 1.0))[:3]
 
 
 def T_base_camera(cell: Cell, view: View, p_object_centre_m: np.ndarray) -> np.ndarray:

@@ -126,9 +126,9 @@ class InspectEnv(gym.Env):
 
     ## Info
     ``coverage`` (Psi on the goal basis) [%], ``coverage_surface``, ``coverage_coverable``,
-    ``ceiling_pct`` (coverable share of the surface) [%], ``new_coverage`` [%], ``scans``,
-    ``steps``, ``reachable``, ``reason``, ``unreachable`` (unreachable picks so far), ``q``
-    (joint configuration after the step), ``turntable_deg``, ``path_length_rad``,
+    ``ceiling_pct`` (coverable share of the surface) [%], ``goal_reached``, ``new_coverage`` [%],
+    ``scans``, ``steps``, ``reachable``, ``reason``, ``unreachable`` (unreachable picks so far),
+    ``q`` (joint configuration after the step), ``turntable_deg``, ``path_length_rad``,
     ``path_duration_s`` (sums over the episode), ``step_time_s`` (wall time of the step),
     ``motor_id``.
 
@@ -192,7 +192,7 @@ class InspectEnv(gym.Env):
             self.unreachable += 1
         self.steps += 1
         psi = self.psi
-        terminated = bool(psi >= self.config.goal_pct)
+        terminated = self.goal_reached
         truncated = not terminated and self.steps >= self.config.max_steps
         reward = self.reward_fn(
             RewardInput(psi_prev, psi, self.scans, terminated or truncated, self.config.goal_pct)
@@ -263,6 +263,11 @@ class InspectEnv(gym.Env):
     def psi(self) -> float:
         """Coverage Psi [%] on the goal basis (what rewards and termination use)."""
         return self.assets.psi(self.config.goal_basis)
+
+    @property
+    def goal_reached(self) -> bool:
+        """Psi has reached ``goal_pct`` (the one success test: termination, training logs, eval)."""
+        return bool(self.psi >= self.config.goal_pct)
 
     def counted_samples(self) -> np.ndarray:
         """Coverage samples that count towards the goal (all, or the coverable ones)."""
@@ -336,6 +341,7 @@ class InspectEnv(gym.Env):
     def _info(self, reachable: bool, reason: str, new_pct: float) -> dict[str, Any]:
         return {
             "coverage": float(self.psi),
+            "goal_reached": self.goal_reached,
             "coverage_surface": float(self.assets.psi("surface")),
             "coverage_coverable": float(self.assets.psi("coverable")),
             "ceiling_pct": 100.0 * self.assets.n_coverable / self.assets.coverage.n_samples,

@@ -8,7 +8,7 @@ import numpy as np
 import trimesh
 
 from agents.cell import Cell
-from agents.env.actions import p_turntable_lookat
+from agents.env.actions import T_turntable_object0, p_turntable_lookat
 from agents.env.ceiling import coverable_mask
 from agents.env.observation import p_object_centre
 from agents.scanner import CameraModel, Coverage, RayScene
@@ -50,10 +50,9 @@ class MotorAssets:
             mesh, n_samples=n_samples, seed=seed, camera=camera, scene=self.scene
         )
         self.p_object_centre = p_object_centre(mesh.vertices)
-        T_turntable_object0 = np.linalg.solve(cell.T_base_turntable, cell.T_base_object(0.0))
         self.p_turntable_lookat = p_turntable_lookat(cell, self.p_object_centre)
         self.coverable = coverable_mask(
-            self.coverage, fixture, T_turntable_object0, self.p_turntable_lookat, ceiling_dir
+            self.coverage, fixture, T_turntable_object0(cell), self.p_turntable_lookat, ceiling_dir
         )
         self.n_coverable = max(int(np.count_nonzero(self.coverable)), 1)
 
