@@ -8,15 +8,18 @@ Run: ``.venv/bin/python bench/env_bench.py [--steps 300]``.
 from __future__ import annotations
 
 import argparse
+import copy
 import os
 import time
+from collections.abc import Callable
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np
 
 from agents.env import InspectEnv, View
-from agents.scanner import acquire
+from agents.env.observation import encode_cloud
+from agents.scanner import DEFAULT_VOXEL_M, VoxelGrid, acquire
 
 
 def warm_up(env: InspectEnv) -> float:
@@ -58,16 +61,45 @@ def stage_times_ms(env: InspectEnv, repeats: int = 50) -> dict[str, float]:
             env.assets.coverage.reset(),
             env.assets.coverage.update(T_object_camera),
         ),
-        "observation": env._observation,
     }
-    out = {}
-    for name, fn in stages.items():
+    return {name: _ms(fn, repeats) for name, fn in stages.items()}
+
+
+def observation_ms(env: InspectEnv, n_scans: int = 6, repeats: int = 20) -> dict[str, float]:
+    """The observation after n_scans scans (60 deg apart): the environment's running voxel grid
+    (add the last scan, sample) against re-voxelising the whole cumulative cloud (the baseline)."""
+    env.reset(seed=0)
+    scans = [
+        acquire(env.assets.scene, env.T_object_camera(View(90.0, 45.0, 0.6, 60.0 * k)), env.camera)
+        for k in range(n_scans)
+    ]
+    clouds = [s.points for s in scans]
+    grid = VoxelGrid(DEFAULT_VOXEL_M)
+    for cloud in clouds[:-1]:
+        grid.add(cloud)
+    rng = np.random.default_rng(0)
+    centre, n = env.assets.p_object_centre, env.config.n_points
+
+    def incremental() -> None:
+        step_grid = copy.deepcopy(grid).add(clouds[-1])
+        encode_cloud(step_grid.centroids(), centre, n, rng, voxel_m=None)
+
+    def whole_cloud() -> None:
+        encode_cloud(np.concatenate(clouds), centre, n, rng)
+
+    return {
+        f"points after {n_scans} scans": float(sum(len(c) for c in clouds)),
+        "observation, running grid": _ms(incremental, repeats),
+        "observation, whole cloud": _ms(whole_cloud, repeats),
+    }
+
+
+def _ms(fn: Callable[[], object], repeats: int) -> float:
+    fn()
+    t0 = time.perf_counter()
+    for _ in range(repeats):
         fn()
-        t0 = time.perf_counter()
-        for _ in range(repeats):
-            fn()
-        out[name] = 1e3 * (time.perf_counter() - t0) / repeats
-    return out
+    return 1e3 * (time.perf_counter() - t0) / repeats
 
 
 def main() -> None:
@@ -80,6 +112,12 @@ def main() -> None:
     print(f"first reset of a motor (assets built once) {warm_up(fast):.2f} s")
     for name, ms in stage_times_ms(fast).items():
         print(f"{name:28s} {ms:8.2f} ms")
+    obs = observation_ms(fast)
+    print(f"points after 6 scans         {obs.pop('points after 6 scans'):8.0f}")
+    for name, ms in obs.items():
+        print(f"{name:28s} {ms:8.2f} ms")
+    ratio = obs["observation, whole cloud"] / obs["observation, running grid"]
+    print(f"observation speed-up         {ratio:8.1f} x")
     rate, frac = steps_per_s(fast, args.steps, seed=1)
     print(f"planning off: {rate:7.1f} steps/s (target >= 50), reachable picks {100 * frac:.0f} %")
     planned = InspectEnv(**kwargs, plan_paths=True)

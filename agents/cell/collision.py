@@ -186,7 +186,7 @@ def _add_station(
             "object",
             kin.turntable_joint,
             pin.SE3(kin.T_turntable_object0),
-            body.geometry(),
+            body.geometry,
         )
 
 

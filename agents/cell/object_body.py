@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
+from typing import Any
 
 import coal
 import numpy as np
@@ -15,7 +17,8 @@ from agents.cell.errors import CellInputError
 class ObjectBody:
     """Collision body of the object, in the OBJECT frame [m].
 
-    Build it with `from_mesh` or `from_points`; the record holds only arrays, so it pickles.
+    Build it with `from_mesh` or `from_points`; the record pickles as its arrays (the coal
+    geometry is rebuilt on first use after unpickling).
 
     Attributes:
         vertices: (V, 3) mesh vertices or hull input points [m].
@@ -68,8 +71,17 @@ class ObjectBody:
         """True for a point-cloud body (convex hull), False for a mesh BVH."""
         return self.faces.shape[0] == 0
 
+    def __getstate__(self) -> dict[str, Any]:
+        return {k: v for k, v in self.__dict__.items() if k != "geometry"}
+
+    @cached_property
     def geometry(self) -> coal.CollisionGeometry:
-        """The coal geometry: a BVH of the triangles, or the convex hull of the points."""
+        """The coal geometry: a BVH of the triangles, or the convex hull of the points.
+
+        Built once per body (~50 ms for a 20k-triangle motor): the environment re-clamps a
+        motor's body at every reset, and coal only reads the geometry in queries, so the
+        collision models of successive episodes can share it.
+        """
         if self.is_hull:
             vec = coal.StdVec_Vec3s()
             vec.extend(list(self.vertices))

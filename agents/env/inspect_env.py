@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,7 +25,7 @@ from agents.env.motor_assets import MotorAssets
 from agents.env.motors import MotorSet
 from agents.env.observation import encode_observation, observation_space
 from agents.env.rewards import REWARDS, RewardInput
-from agents.scanner import CameraModel, acquire
+from agents.scanner import DEFAULT_VOXEL_M, CameraModel, VoxelGrid, acquire
 
 __all__ = ["GOAL_BASES", "EnvConfig", "InspectEnv"]
 
@@ -252,8 +253,7 @@ class InspectEnv(gym.Env):
         T_object_camera = self.T_object_camera(view)
         noise_rng = self.np_random if self.config.depth_noise else None
         scan = acquire(self.assets.scene, T_object_camera, camera=self.camera, rng=noise_rng)
-        if len(scan.points):
-            self._clouds.append(np.asarray(scan.points, dtype=np.float32))
+        self._voxels.add(scan.points)
         self.scans += 1
         self.assets.coverage.update(T_object_camera)
 
@@ -284,12 +284,9 @@ class InspectEnv(gym.Env):
         return self.motors.entries[self._motor_index].motor_id
 
     def cloud(self) -> np.ndarray:
-        """The episode's cumulative captured cloud in the object frame [m]."""
-        if not self._clouds:
-            return np.zeros((0, 3), dtype=np.float32)
-        if len(self._clouds) > 1:
-            self._clouds = [np.concatenate(self._clouds)]
-        return self._clouds[0]
+        """The episode's cumulative captured cloud in the object frame [m], as the centroids of
+        its occupied ``DEFAULT_VOXEL_M`` voxels (what the observation samples from)."""
+        return self._voxels.centroids()
 
     def _select_motor(self, index: int) -> None:
         if index not in self._assets:
@@ -314,7 +311,7 @@ class InspectEnv(gym.Env):
         self.path_length_rad = 0.0
         self.path_duration_s = 0.0
         self.last_step_time_s = 0.0
-        self._clouds: list[np.ndarray] = []
+        self._voxels = VoxelGrid(DEFAULT_VOXEL_M)
 
     def _p_turntable_lookat(self) -> np.ndarray:
         T_turntable_object0 = np.linalg.solve(
@@ -332,6 +329,7 @@ class InspectEnv(gym.Env):
             self.scans,
             self.config.max_steps,
             self._obs_yaw_deg(),
+            voxel_m=None,
         )
 
     def _obs_yaw_deg(self) -> float:
@@ -378,7 +376,7 @@ class InspectEnv(gym.Env):
                     "last_step_time_s",
                 )
             },
-            "clouds": self._clouds,
+            "voxels": self._voxels,
             "covered": None if self._motor_index < 0 else self.assets.coverage.covered.copy(),
             "np_random": self._np_random,
         }
@@ -391,7 +389,7 @@ class InspectEnv(gym.Env):
             self.assets.coverage.covered[:] = state["covered"]
         for key, value in state["episode"].items():
             setattr(self, key, value)
-        self._clouds = list(state["clouds"])
+        self._voxels = copy.deepcopy(state["voxels"])  # copy.copy(env) must not share its sums
 
 
 def _default_motor_dir() -> Path:

@@ -25,7 +25,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
-from agents.scanner import fixed_size
+from agents.scanner import DEFAULT_VOXEL_M, fixed_size
 
 __all__ = [
     "NOMINAL_HEIGHT_M",
@@ -69,6 +69,7 @@ def encode_cloud(
     n_points: int,
     rng: np.random.Generator,
     yaw_deg: float = 0.0,
+    voxel_m: float | None = DEFAULT_VOXEL_M,
 ) -> np.ndarray:
     """Fixed-size, normalised observation from a cumulative cloud.
 
@@ -80,13 +81,15 @@ def encode_cloud(
         yaw_deg: turn the cloud by this angle about the part's vertical axis (through the centre)
             [deg]: the table angle expresses it in the table-aligned frame (axes of the fixed
             turntable frame, origin at the part's centre), 0 keeps the object frame.
+        voxel_m: voxel edge of the density-evening step [m]; None when the points already are
+            voxel centroids (the environment keeps a running ``VoxelGrid``).
 
     Returns:
         (n_points, 3) float32 array in [-OBS_CLIP, OBS_CLIP].
     """
     if len(points_object) == 0:
         return np.zeros((n_points, 3), dtype=np.float32)
-    sampled = fixed_size(points_object, n_points, rng) - p_object_centre
+    sampled = fixed_size(points_object, n_points, rng, voxel_m) - p_object_centre
     if yaw_deg:
         c, s = np.cos(np.radians(yaw_deg)), np.sin(np.radians(yaw_deg))
         sampled = sampled @ np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
@@ -113,6 +116,7 @@ def encode_observation(
     scans: int,
     max_steps: int,
     yaw_deg: float = 0.0,
+    voxel_m: float | None = DEFAULT_VOXEL_M,
 ) -> dict[str, np.ndarray]:
     """The observation of ``observation_space(n_points)``: the encoded cloud and the progress.
 
@@ -125,9 +129,10 @@ def encode_observation(
         scans: acquisitions so far.
         max_steps: the episode's step budget.
         yaw_deg: see ``encode_cloud`` (the table angle for the table-aligned frame).
+        voxel_m: see ``encode_cloud``.
     """
     progress = np.clip(np.array([steps, scans], dtype=np.float32) / max_steps, 0.0, 1.0)
     return {
-        "cloud": encode_cloud(points_object, p_object_centre, n_points, rng, yaw_deg),
+        "cloud": encode_cloud(points_object, p_object_centre, n_points, rng, yaw_deg, voxel_m),
         "progress": progress,
     }

@@ -8,7 +8,13 @@ from agents.frames import T_turntable_camera, look_at, rot_z
 from agents.scanner.acquire import Scan, acquire
 from agents.scanner.camera import DEFAULT_CAMERA, CameraModel
 from agents.scanner.clamp import ClampConfig, clamp_occluder
-from agents.scanner.cloud import accumulate, fixed_size, voxel_downsample
+from agents.scanner.cloud import (
+    DEFAULT_VOXEL_M,
+    VoxelGrid,
+    accumulate,
+    fixed_size,
+    voxel_downsample,
+)
 from agents.scanner.coverage import Coverage
 from agents.scanner.errors import (
     CameraConfigError,
@@ -28,6 +34,7 @@ from agents.scanner.visibility import visible
 
 __all__ = [
     "DEFAULT_CAMERA",
+    "DEFAULT_VOXEL_M",
     "CameraConfigError",
     "CameraModel",
     "ClampConfig",
@@ -42,6 +49,7 @@ __all__ = [
     "SectorGrid",
     "SectorView",
     "T_turntable_camera",
+    "VoxelGrid",
     "accumulate",
     "acquire",
     "best_reachable_coverage",

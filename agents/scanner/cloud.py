@@ -22,6 +22,75 @@ def accumulate(clouds: Iterable[np.ndarray]) -> np.ndarray:
     return np.concatenate(parts) if parts else np.zeros((0, 3))
 
 
+# Observation voxel edge [m]: evens out the density of near and far surfaces before sampling.
+DEFAULT_VOXEL_M = 0.004
+# Voxel indices are packed into one int64 (21 bits per axis, offset to be non-negative), so
+# the order of packed keys is the lexicographic (x, y, z) order of the voxel indices.
+_BITS = 21
+_OFFSET = 1 << (_BITS - 1)
+
+
+class VoxelGrid:
+    """Running voxel centroids of a growing cloud.
+
+    An episode's cloud grows by a scan at a time; re-voxelising the whole cumulative cloud at
+    every step costs its full size (tens of thousands of points), adding a scan to the running
+    per-voxel sums costs only the scan's. The centroids equal those of voxelising the union at
+    once (sums and counts are exact up to float summation order).
+
+    Attributes:
+        voxel_m: voxel edge length [m].
+    """
+
+    def __init__(self, voxel_m: float = DEFAULT_VOXEL_M) -> None:
+        if not voxel_m > 0:
+            raise ScannerError(f"voxel_m = {voxel_m!r} is out of range; allowed: > 0")
+        self.voxel_m = float(voxel_m)
+        self._keys = np.zeros(0, dtype=np.int64)  # sorted, unique
+        self._sums = np.zeros((0, 3))
+        self._counts = np.zeros(0, dtype=np.int64)
+
+    def __len__(self) -> int:
+        return len(self._keys)
+
+    def add(self, points: np.ndarray) -> VoxelGrid:
+        """Add (N, 3) points [m] (N may be 0); returns self."""
+        points = np.asarray(points, dtype=float).reshape(-1, 3)
+        if len(points) == 0:
+            return self
+        keys, inverse = np.unique(self._pack(points), return_inverse=True)
+        inverse = inverse.reshape(-1)
+        counts = np.bincount(inverse, minlength=len(keys))
+        sums = np.stack(
+            [np.bincount(inverse, weights=points[:, k], minlength=len(keys)) for k in range(3)],
+            axis=1,
+        )
+        pos = np.searchsorted(self._keys, keys)
+        old = pos < len(self._keys)
+        old[old] = self._keys[pos[old]] == keys[old]
+        self._sums[pos[old]] += sums[old]
+        self._counts[pos[old]] += counts[old]
+        new = ~old
+        self._keys = np.insert(self._keys, pos[new], keys[new])
+        self._sums = np.insert(self._sums, pos[new], sums[new], axis=0)
+        self._counts = np.insert(self._counts, pos[new], counts[new])
+        return self
+
+    def centroids(self) -> np.ndarray:
+        """(M, 3) centroid of each occupied voxel [m], ordered by voxel index (x, then y, z)."""
+        return self._sums / self._counts[:, None]
+
+    def _pack(self, points: np.ndarray) -> np.ndarray:
+        index = np.floor(points / self.voxel_m)
+        if not np.isfinite(index).all() or np.abs(index).max() >= _OFFSET:
+            raise ScannerError(
+                f"points must be finite and within +-{_OFFSET * self.voxel_m:.4g} m of the origin"
+                f" for voxel_m = {self.voxel_m}"
+            )
+        shifted = index.astype(np.int64) + _OFFSET
+        return (shifted[:, 0] << (2 * _BITS)) | (shifted[:, 1] << _BITS) | shifted[:, 2]
+
+
 def voxel_downsample(points: np.ndarray, voxel_m: float) -> np.ndarray:
     """Replace the points in each occupied voxel by their centroid.
 
@@ -32,24 +101,14 @@ def voxel_downsample(points: np.ndarray, voxel_m: float) -> np.ndarray:
     Returns:
         (M, 3) centroids, M <= N, ordered by voxel index.
     """
-    if not voxel_m > 0:
-        raise ScannerError(f"voxel_m = {voxel_m!r} is out of range; allowed: > 0")
-    points = np.asarray(points, dtype=float).reshape(-1, 3)
-    if len(points) == 0:
-        return points
-    keys = np.floor(points / voxel_m).astype(np.int64)
-    _, inverse, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
-    inverse = inverse.reshape(-1)
-    sums = np.zeros((len(counts), 3))
-    np.add.at(sums, inverse, points)
-    return sums / counts[:, None]
+    return VoxelGrid(voxel_m).add(points).centroids()
 
 
 def fixed_size(
     points: np.ndarray,
     n: int,
     rng: np.random.Generator,
-    voxel_m: float | None = 0.004,
+    voxel_m: float | None = DEFAULT_VOXEL_M,
 ) -> np.ndarray:
     """Exactly n points for a fixed-size observation: voxel downsample, then random choice.
 

@@ -50,3 +50,19 @@ def test_bad_joint_vectors_are_rejected_with_a_message(cell, q):
 def test_giving_mesh_and_points_together_is_an_error(cell):
     with pytest.raises(CellInputError, match="not both"):
         cell.set_object(mesh=object(), points=np.zeros((4, 3)))
+
+
+def test_a_body_clamped_again_reuses_its_geometry_and_pickles_without_it(motor_cell):
+    body = motor_cell.object_body
+    geometry = body.geometry
+    motor_cell.set_body(None)
+    motor_cell.set_body(body)
+    assert body.geometry is geometry  # built once per body, not per clamping
+    clone = pickle.loads(pickle.dumps(body))
+    assert "geometry" not in clone.__dict__
+    np.testing.assert_array_equal(clone.vertices, body.vertices)
+    rng = np.random.default_rng(5)
+    other = Cell.default()
+    other.set_body(clone)
+    for q in rng.uniform(-np.pi, np.pi, (100, 6)):
+        assert other.is_valid(q, 0.0) == motor_cell.is_valid(q, 0.0)

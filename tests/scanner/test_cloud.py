@@ -1,7 +1,14 @@
 import numpy as np
 import pytest
 
-from agents.scanner import EmptyCloudError, ScannerError, accumulate, fixed_size, voxel_downsample
+from agents.scanner import (
+    EmptyCloudError,
+    ScannerError,
+    VoxelGrid,
+    accumulate,
+    fixed_size,
+    voxel_downsample,
+)
 
 
 def test_accumulate_stacks_clouds_and_handles_none():
@@ -49,3 +56,24 @@ def test_fixed_size_evens_out_density_with_the_voxel_step():
 def test_fixed_size_of_an_empty_cloud_raises_a_clear_error():
     with pytest.raises(EmptyCloudError, match="empty"):
         fixed_size(np.zeros((0, 3)), 16, np.random.default_rng(0))
+
+
+def test_voxel_grid_fed_scan_by_scan_equals_voxelising_the_union():
+    rng = np.random.default_rng(0)
+    scans = [rng.uniform(-0.05, 0.05, (n, 3)) + 0.01 * i for i, n in enumerate((3000, 0, 1, 2500))]
+    grid = VoxelGrid(0.004)
+    for scan in scans:
+        grid.add(scan)
+    union = voxel_downsample(np.concatenate(scans), 0.004)
+    assert len(grid) == len(union)
+    np.testing.assert_allclose(grid.centroids(), union, atol=1e-12)
+    # every centroid stays inside its own voxel, so the points of one voxel were pooled
+    keys = np.floor(np.concatenate(scans) / 0.004)
+    assert len(np.unique(keys, axis=0)) == len(union)
+
+
+def test_voxel_grid_rejects_points_it_cannot_index():
+    with pytest.raises(ScannerError, match="finite"):
+        VoxelGrid(0.004).add(np.array([[np.nan, 0.0, 0.0]]))
+    with pytest.raises(ScannerError, match="within"):
+        VoxelGrid(0.004).add(np.array([[1e5, 0.0, 0.0]]))
