@@ -33,6 +33,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 from agents.env import ENV_ID
 from agents.policies.load import ALGORITHMS
 from agents.policies.pcn import PCNExtractor
+from agents.training_curves import keep_progress_leg, plot_training_curves
 from motorgen.export import atomic_write
 
 __all__ = ["TrainConfig", "main", "train"]
@@ -200,6 +201,7 @@ def train(config: TrainConfig, run_dir: Path, resume: bool = False) -> Path:
     eval_env = _make_envs(config, "heldout", 1, config.seed + 10_000)
     latest = run_dir / "checkpoints" / "latest.zip"
     if resume and latest.is_file():
+        keep_progress_leg(run_dir)
         model = ALGORITHMS[config.algo].load(latest, env=env, device="cpu")
         buffer = latest.parent / "replay_buffer.pkl"
         if hasattr(model, "load_replay_buffer") and buffer.is_file():
@@ -234,8 +236,6 @@ def train(config: TrainConfig, run_dir: Path, resume: bool = False) -> Path:
     env.close()
     eval_env.close()
     model.logger.close()
-    from agents.training_curves import plot_training_curves
-
     plot_training_curves(run_dir / "progress.csv", run_dir / "curves.png")
     return final
 

@@ -1,4 +1,8 @@
-"""Training curves of a run (``progress.csv`` written by SB3's CSV logger) as a PNG."""
+"""Training curves of a run (``progress.csv`` written by SB3's CSV logger) as a PNG.
+
+SB3's CSV logger truncates ``progress.csv`` when it opens it, so a resumed run first moves the
+file aside as ``progress-leg<k>.csv`` (``keep_progress_leg``); the curves read every leg.
+"""
 
 from __future__ import annotations
 
@@ -7,7 +11,7 @@ from pathlib import Path
 
 from motorgen.export import atomic_write, figure_png
 
-__all__ = ["plot_training_curves"]
+__all__ = ["keep_progress_leg", "plot_training_curves", "read_progress"]
 
 # (training-episode key, held-out evaluation key or None, panel title)
 _PANELS = (
@@ -15,6 +19,30 @@ _PANELS = (
     ("rollout/ep_scans", None, "scans per episode"),
     ("rollout/ep_rew_mean", "eval/mean_reward", "episode reward"),
 )
+
+
+def keep_progress_leg(run_dir: Path) -> Path | None:
+    """Move ``progress.csv`` aside before a resumed leg starts; returns its new path."""
+    current = run_dir / "progress.csv"
+    if not current.is_file():
+        return None
+    leg = run_dir / f"progress-leg{len(_legs(run_dir)) + 1}.csv"
+    current.rename(leg)
+    return leg
+
+
+def read_progress(progress_csv: Path) -> list[dict[str, str]]:
+    """The rows of a run's progress.csv, preceded by those of its earlier legs."""
+    rows: list[dict[str, str]] = []
+    for path in [*_legs(progress_csv.parent), progress_csv]:
+        if path.is_file():
+            with open(path, newline="") as f:
+                rows.extend(csv.DictReader(f))
+    return rows
+
+
+def _legs(run_dir: Path) -> list[Path]:
+    return sorted(run_dir.glob("progress-leg*.csv"), key=lambda p: int(p.stem.split("leg")[-1]))
 
 
 def _column(rows: list[dict[str, str]], key: str) -> tuple[list[float], list[float]]:
@@ -44,8 +72,7 @@ def plot_training_curves(
     runs = labels or {progress_csv.parent.name: progress_csv}
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.6), dpi=110)
     for label, path in runs.items():
-        with open(path, newline="") as f:
-            rows = list(csv.DictReader(f))
+        rows = read_progress(path)
         for ax, (train_key, eval_key, title) in zip(axes, _PANELS, strict=True):
             xs, ys = _column(rows, train_key)
             line = ax.plot(xs, ys, label=f"{label} (train)")[0]

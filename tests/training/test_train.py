@@ -5,6 +5,7 @@ import pytest
 
 from agents.policies import PolicyPlanner, load_policy
 from agents.train import DEFAULT_HYPER, TrainConfig, main, train
+from agents.training_curves import read_progress
 
 TINY = {
     "sac": {**DEFAULT_HYPER["sac"], "learning_starts": 40, "buffer_size": 2000, "batch_size": 16},
@@ -50,6 +51,10 @@ def test_resume_continues_from_the_checkpoint_to_the_new_step_budget(motor_dir, 
     train(_config("sac", motor_dir, steps=80), tmp_path)
     final = train(_config("sac", motor_dir, steps=160), tmp_path, resume=True)
     assert json.loads(final.with_suffix(".json").read_text())["num_timesteps"] >= 160
+    # the first leg's log survives the second (SB3's CSV logger truncates progress.csv)
+    steps = [float(r["time/total_timesteps"]) for r in read_progress(tmp_path / "progress.csv")]
+    assert (tmp_path / "progress-leg1.csv").is_file()
+    assert min(steps) <= 80 < max(steps) and steps == sorted(steps)
 
 
 def test_a_trained_policy_drives_the_evaluation_through_the_planner_interface(motor_dir, tmp_path):
