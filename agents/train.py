@@ -56,6 +56,9 @@ class TrainConfig:
         eval_episodes: episodes per held-out evaluation.
         checkpoint_every: environment steps between checkpoints.
         threads: torch threads.
+        init_from: a trained policy (.zip) of the same algorithm and widths whose network
+            weights start this run: fine-tuning with this run's hyperparameters (e.g. another
+            gamma); None starts from random weights.
     """
 
     algo: str = "sac"
@@ -71,6 +74,7 @@ class TrainConfig:
     eval_episodes: int = 10
     checkpoint_every: int = 2_000
     threads: int = 2
+    init_from: str | None = None
 
 
 DEFAULT_HYPER: dict[str, dict[str, Any]] = {
@@ -192,6 +196,16 @@ def _build_model(config: TrainConfig, env: Any, run_dir: Path) -> Any:
     )
 
 
+def _load_weights(model: Any, config: TrainConfig) -> None:
+    source = ALGORITHMS[config.algo].load(config.init_from, device="cpu")
+    try:
+        model.policy.load_state_dict(source.policy.state_dict())
+    except RuntimeError as exc:
+        raise ValueError(
+            f"init_from {config.init_from}: its network does not match this run's: {exc}"
+        ) from exc
+
+
 def train(config: TrainConfig, run_dir: Path, resume: bool = False) -> Path:
     """Train, evaluate on held-out motors periodically, checkpoint; return the final policy path."""
     torch.set_num_threads(config.threads)
@@ -208,6 +222,8 @@ def train(config: TrainConfig, run_dir: Path, resume: bool = False) -> Path:
             model.load_replay_buffer(buffer)
     else:
         model = _build_model(config, env, run_dir)
+        if config.init_from:
+            _load_weights(model, config)
     model.set_logger(configure(str(run_dir), ["csv", "tensorboard"]))
     eval_cb = EvalCallback(
         eval_env,
@@ -264,6 +280,12 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--eval-every", type=int, default=TrainConfig.eval_every)
     p.add_argument(
+        "--init-from",
+        type=Path,
+        default=None,
+        help="start from this trained policy's weights (fine-tune with this run's settings)",
+    )
+    p.add_argument(
         "--set",
         action="append",
         default=[],
@@ -293,6 +315,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error(f"--motors {args.motors}: no manifest.jsonl (run motorgen first)")
     if args.resume and not (args.out / "config.json").is_file():
         parser.error(f"--resume: {args.out}/config.json not found")
+    if args.init_from is not None and not args.init_from.is_file():
+        parser.error(f"--init-from {args.init_from}: no such policy file")
     env = {
         **DEFAULT_ENV,
         "action_type": args.action,
@@ -310,12 +334,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         hyper=_parse_hyper(parser, args.algo, args.set),
         eval_every=args.eval_every,
         checkpoint_every=args.eval_every,
+        init_from=str(args.init_from) if args.init_from else None,
     )
     if args.resume:
         saved = json.loads((args.out / "config.json").read_text())
         config = replace(config, **{k: saved[k] for k in ("algo", "env", "hyper", "seed")})
         config = replace(config, steps=args.steps)
-    final = train(config, args.out, resume=args.resume)
+    try:
+        final = train(config, args.out, resume=args.resume)
+    except ValueError as exc:  # a policy to start from that does not fit this run
+        parser.error(str(exc))
     print(f"vpp-train: wrote {final} ({' '.join(sys.argv[1:] if argv is None else argv)})")
     return 0
 

@@ -1,4 +1,5 @@
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -71,3 +72,23 @@ def test_train_cli_rejects_bad_arguments_with_exit_code_2(tmp_path, capsys):
     with pytest.raises(SystemExit) as exc:
         main(["--set", "bogus=1", "--out", str(tmp_path)])
     assert exc.value.code == 2
+
+
+def test_init_from_starts_a_run_from_a_trained_policys_weights(motor_dir, tmp_path):
+    import torch
+
+    from agents.train import _build_model, _load_weights, _make_envs
+
+    source = train(_config("ppo", motor_dir, steps=64), tmp_path / "source")
+    config = replace(_config("ppo", motor_dir), init_from=str(source))
+    env = _make_envs(config, "train", 1, 0)
+    model = _build_model(config, env, tmp_path / "tuned")
+    _load_weights(model, config)
+    want = load_policy(source).model.policy.state_dict()
+    got = model.policy.state_dict()
+    assert want.keys() == got.keys()
+    assert all(torch.equal(want[k], got[k]) for k in want)
+    wider = replace(config, net_arch=(48,))
+    with pytest.raises(ValueError, match="does not match"):
+        train(wider, tmp_path / "wider")
+    env.close()
