@@ -338,7 +338,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     if args.resume:
         saved = json.loads((args.out / "config.json").read_text())
-        config = replace(config, **{k: saved[k] for k in ("algo", "env", "hyper", "seed")})
+        kept = ("algo", "env", "hyper", "seed", "stage1", "stage2", "net_arch", "init_from")
+        config = replace(config, **{k: saved[k] for k in kept if k in saved})
         config = replace(config, steps=args.steps)
     try:
         final = train(config, args.out, resume=args.resume)
