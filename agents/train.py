@@ -80,7 +80,7 @@ class TrainConfig:
 DEFAULT_HYPER: dict[str, dict[str, Any]] = {
     # episodes last <= 10 steps: a short horizon (gamma 0.9) is all the credit assignment needed
     # to learn from scratch; the shipped policy was then fine-tuned at gamma 0.5, which rewards
-    # short episodes far more strongly (docs/results.md, "gamma is what mattered most")
+    # short episodes far more strongly (docs/results.md; on 3T3R the same fine-tune did not help)
     "sac": {
         "learning_rate": 5e-4,
         "buffer_size": 30_000,  # 256 x 3 float32 observations: ~6 KB a transition, ~200 MB
