@@ -37,7 +37,7 @@ from agents.env.actions import (
     ViewRanges,
     absolute_view,
 )
-from agents.env.observation import encode_observation, p_object_centre
+from agents.env.observation import encode_observation, observation_yaw_deg, p_object_centre
 from agents.policies import LoadedPolicy, load_policy
 from agents.scanner import CameraModel
 
@@ -420,7 +420,6 @@ def decide(
     if policy.n_points > 0:  # the heuristic reads no observation
         with clock("encode"):
             # the service never returns an unreachable view: steps and scans are both scans_done
-            yaw_deg = turntable_deg if policy.turntable == "relative" else 0.0
             obs = encode_observation(
                 points,
                 centre,
@@ -429,7 +428,7 @@ def decide(
                 scans_done,
                 scans_done,
                 policy.max_steps,
-                yaw_deg,
+                observation_yaw_deg(policy.turntable, turntable_deg),
             )
     with clock("policy"):
         action = policy.propose(obs, scans_done, mapper)

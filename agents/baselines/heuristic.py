@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from agents.baselines.base import ViewQueue
 from agents.env.actions import View
 
 if TYPE_CHECKING:
@@ -42,8 +43,7 @@ class HeuristicPlanner:
         if n_views < 1:
             raise ValueError(f"n_views = {n_views} must be >= 1")
         self.phi_deg, self.theta_deg, self.r_m, self.n_views = phi_deg, theta_deg, r_m, n_views
-        self._views: list[View] = []
-        self._env: InspectEnv | None = None
+        self._queue = ViewQueue()
 
     def views(self, focus_distance_m: float) -> list[View]:
         """The fixed views: one pose, the table at 0, 360 / n, ... deg (absolute)."""
@@ -52,10 +52,7 @@ class HeuristicPlanner:
         return [View(self.phi_deg, self.theta_deg, r_m, k * step_deg) for k in range(self.n_views)]
 
     def begin_episode(self, env: InspectEnv, seed: int) -> None:
-        self._env = env
-        self._views = self.views(env.camera.focus_distance_m)
+        self._queue = ViewQueue(env, self.views(env.camera.focus_distance_m))
 
     def act(self, obs: Any, info: dict[str, Any]) -> np.ndarray | None:
-        if not self._views or self._env is None:
-            return None
-        return self._env.action_for(self._views.pop(0))
+        return self._queue.next_action()

@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from agents.baselines.base import ViewQueue
 from agents.env.actions import View
 from agents.scanner.reachable import greedy_cover
 
@@ -65,8 +66,7 @@ class SetCoverPlanner:
 
     def __init__(self, grid: SetCoverGrid | None = None) -> None:
         self.grid = grid or SetCoverGrid()
-        self._views: list[View] = []
-        self._env: InspectEnv | None = None
+        self._queue = ViewQueue()
         self.last_plan_time_s = 0.0
         self.last_candidates = (0, 0)
 
@@ -80,14 +80,12 @@ class SetCoverPlanner:
                 views.append(view)
                 masks.append(mask)
         self.last_candidates = (len(views), len(candidates))
-        self._views = [views[i] for i in _greedy_cover(masks, env.assets.coverage.covered, env)]
-        self._env = env
+        picked = _greedy_cover(masks, env.assets.coverage.covered, env)
+        self._queue = ViewQueue(env, [views[i] for i in picked])
         self.last_plan_time_s = time.perf_counter() - t0
 
     def act(self, obs: Any, info: dict[str, Any]) -> np.ndarray | None:
-        if not self._views or self._env is None:
-            return None
-        return self._env.action_for(self._views.pop(0))
+        return self._queue.next_action()
 
 
 def _greedy_cover(masks: list[np.ndarray], covered: np.ndarray, env: InspectEnv) -> list[int]:

@@ -23,7 +23,7 @@ from agents.env.actions import (
 )
 from agents.env.motor_assets import MotorAssets
 from agents.env.motors import MotorSet
-from agents.env.observation import encode_observation, observation_space
+from agents.env.observation import encode_observation, observation_space, observation_yaw_deg
 from agents.env.rewards import REWARDS, RewardInput
 from agents.scanner import DEFAULT_VOXEL_M, CameraModel, VoxelGrid, acquire
 
@@ -313,12 +313,6 @@ class InspectEnv(gym.Env):
         self.last_step_time_s = 0.0
         self._voxels = VoxelGrid(DEFAULT_VOXEL_M)
 
-    def _p_turntable_lookat(self) -> np.ndarray:
-        T_turntable_object0 = np.linalg.solve(
-            self.cell.T_base_turntable, self.cell.T_base_object(0)
-        )
-        return (T_turntable_object0 @ np.append(self.assets.p_object_centre, 1.0))[:3]
-
     def _observation(self) -> dict[str, np.ndarray]:
         return encode_observation(
             self.cloud(),
@@ -328,13 +322,9 @@ class InspectEnv(gym.Env):
             self.steps,
             self.scans,
             self.config.max_steps,
-            self._obs_yaw_deg(),
+            observation_yaw_deg(self.config.turntable, self.turntable_deg),
             voxel_m=None,
         )
-
-    def _obs_yaw_deg(self) -> float:
-        """Relative turns observe in the table-aligned frame, absolute ones in the object frame."""
-        return self.turntable_deg if self.config.turntable == "relative" else 0.0
 
     def _info(self, reachable: bool, reason: str, new_pct: float) -> dict[str, Any]:
         return {

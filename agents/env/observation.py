@@ -34,6 +34,7 @@ __all__ = [
     "encode_cloud",
     "encode_observation",
     "observation_space",
+    "observation_yaw_deg",
     "p_object_centre",
 ]
 
@@ -95,6 +96,15 @@ def encode_cloud(
         sampled = sampled @ np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
     normalised = sampled / OBS_SCALE_M
     return np.clip(normalised, -OBS_CLIP, OBS_CLIP).astype(np.float32)
+
+
+def observation_yaw_deg(turntable_mode: str, turntable_deg: float) -> float:
+    """The ``yaw_deg`` of ``encode_cloud`` for a policy's table mode: relative turns observe in
+    the table-aligned frame (the current table angle), absolute ones in the object frame (0).
+
+    One rule for the environment and the service, so a policy sees the same frame in both.
+    """
+    return turntable_deg if turntable_mode == "relative" else 0.0
 
 
 def observation_space(n_points: int) -> gym.spaces.Dict:

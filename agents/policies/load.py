@@ -110,7 +110,7 @@ class PolicyPlanner:
     def env_kwargs(self) -> dict[str, Any]:
         """The environment arguments the policy's observation and actions assume."""
         env = self.policy.config["env"]
-        keys = ("action_type", "n_points", "scanner", "binning", "turntable")
+        keys = ("action_type", "n_points", "scanner", "binning")
         return {k: env[k] for k in keys if k in env} | {"turntable": self.policy.turntable}
 
     def begin_episode(self, env: InspectEnv, seed: int) -> None:
