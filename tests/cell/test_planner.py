@@ -1,7 +1,5 @@
 """Planning: straight line or RRTConnect, dense re-check, timing under the limits."""
 
-import time
-
 import numpy as np
 import pytest
 
@@ -57,20 +55,22 @@ def test_planner_goes_around_an_obstacle_when_the_straight_line_collides(motor_c
     pytest.fail("no blocked straight line found among the sampled pairs")
 
 
-def test_invalid_goal_fails_fast_with_a_reason(motor_cell):
-    t0 = time.perf_counter()
+def test_invalid_goal_fails_before_planning_with_a_reason(motor_cell, monkeypatch):
+    """Fast by construction (no search starts), not by a wall-clock bound that CI load flakes."""
+
+    def no_search(*_):
+        raise AssertionError("the planner ran for a goal in collision")
+
+    monkeypatch.setattr(motor_cell._planner, "plan", no_search)
     res = motor_cell.plan(motor_cell.q_home, np.deg2rad([0, 60, 0, 0, 0, 0]), 0.0)
     assert not res.ok and res.reason == "goal_invalid" and len(res.q) == 0
-    assert time.perf_counter() - t0 < 0.05
 
 
-def test_unreachable_pose_fails_fast_with_a_reason(motor_cell):
+def test_unreachable_pose_fails_before_any_collision_check(motor_cell):
     T = np.eye(4)
     T[:3, 3] = [3.0, 0.0, 0.5]
-    t0 = time.perf_counter()
     res = motor_cell.reach(T, 0.0, motor_cell.q_home)
-    assert (res.ok, res.reason, res.q) == (False, "out_of_reach", None)
-    assert time.perf_counter() - t0 < 0.01
+    assert res == (False, None, "out_of_reach", 0, 0)
 
 
 def test_check_path_rejects_a_path_through_the_table(cell):
