@@ -3,9 +3,9 @@
 ``vpp-train --algo sac --action 3t1r --reward dense --steps 30000 --motors out/ --out runs/sac``
 writes into ``runs/sac/``: ``config.json`` (everything needed to reproduce the run), TensorBoard
 event files (``tensorboard --logdir runs``), ``progress.csv``, ``checkpoints/latest.zip`` (+ the
-replay buffer for SAC; ``--resume`` continues from it), ``best.zip`` (best held-out
-evaluation), ``final.zip`` and ``curves.png``. Each ``.zip`` gets its ``.json`` config beside
-it, which ``load_policy`` needs.
+replay buffer for SAC; ``--resume`` continues from it), ``best.zip`` (best held-out evaluation:
+most episodes at the goal, then fewest scans; ``agents.training_eval``), ``final.zip`` and
+``curves.png``. Each ``.zip`` gets its ``.json`` config beside it, which ``load_policy`` needs.
 
 The defaults are sized for 2 CPU cores and no GPU: a small PCN (two shared MLP stages), 256 points,
 small batches and a replay buffer that fits in memory.
@@ -16,7 +16,6 @@ from __future__ import annotations
 import argparse
 import io
 import json
-import shutil
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -25,7 +24,7 @@ from pathlib import Path
 from typing import Any
 
 import torch
-from stable_baselines3.common.callbacks import BaseCallback, CallbackList, EvalCallback
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
@@ -34,6 +33,7 @@ from agents.env import ENV_ID
 from agents.policies.load import ALGORITHMS
 from agents.policies.pcn import PCNExtractor
 from agents.training_curves import keep_progress_leg, plot_training_curves
+from agents.training_eval import EvalScore, HeldoutEval
 from motorgen.export import atomic_write
 
 __all__ = ["TrainConfig", "main", "train"]
@@ -214,7 +214,8 @@ def train(config: TrainConfig, run_dir: Path, resume: bool = False) -> Path:
     run_dir.mkdir(parents=True, exist_ok=True)
     atomic_write(run_dir / "config.json", json.dumps(asdict(config), indent=1).encode())
     env = _make_envs(config, "train", config.n_envs, config.seed)
-    eval_env = _make_envs(config, "heldout", 1, config.seed + 10_000)
+    eval_seed = config.seed + 10_000
+    eval_env = _make_envs(config, "heldout", 1, eval_seed)
     latest = run_dir / "checkpoints" / "latest.zip"
     if resume and latest.is_file():
         keep_progress_leg(run_dir)
@@ -227,13 +228,20 @@ def train(config: TrainConfig, run_dir: Path, resume: bool = False) -> Path:
         if config.init_from:
             _load_weights(model, config)
     model.set_logger(configure(str(run_dir), ["csv", "tensorboard"]))
-    eval_cb = EvalCallback(
+    best = run_dir / "best.zip"
+
+    def save_best(model: Any, score: EvalScore) -> None:
+        write_policy(
+            model, best, config, {"num_timesteps": model.num_timesteps, "eval": asdict(score)}
+        )
+
+    eval_cb = HeldoutEval(
         eval_env,
-        n_eval_episodes=config.eval_episodes,
-        eval_freq=max(config.eval_every // config.n_envs, 1),
-        deterministic=True,
-        verbose=0,
-        best_model_save_path=str(run_dir / "best_tmp"),
+        config.eval_every,
+        config.eval_episodes,
+        eval_seed,
+        EvalScore.saved(best.with_suffix(".json")) if resume else None,
+        save_best,
     )
     callbacks = CallbackList(
         [_EpisodeMetrics(), eval_cb, _Checkpoint(run_dir, config.checkpoint_every, config)]
@@ -246,11 +254,6 @@ def train(config: TrainConfig, run_dir: Path, resume: bool = False) -> Path:
     extra = {"num_timesteps": model.num_timesteps, "wall_s_last_leg": wall_s}
     final = run_dir / "final.zip"
     write_policy(model, final, config, extra)
-    best_tmp = run_dir / "best_tmp" / "best_model.zip"
-    if best_tmp.is_file():
-        best = ALGORITHMS[config.algo].load(best_tmp, device="cpu")
-        write_policy(best, run_dir / "best.zip", config, {**extra, "best_of_eval": True})
-        shutil.rmtree(best_tmp.parent)
     env.close()
     eval_env.close()
     model.logger.close()

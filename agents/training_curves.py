@@ -13,11 +13,11 @@ from motorgen.export import atomic_write, figure_png
 
 __all__ = ["keep_progress_leg", "plot_training_curves", "read_progress"]
 
-# (training-episode key, held-out evaluation key or None, panel title)
+# (training-episode key, held-out evaluation key (agents.training_eval), panel title)
 _PANELS = (
-    ("rollout/ep_coverage", None, "coverage Ψ [%]"),
-    ("rollout/ep_scans", None, "scans per episode"),
-    ("rollout/ep_rew_mean", "eval/mean_reward", "episode reward"),
+    ("rollout/ep_coverage", "eval/coverage", "coverage Ψ [%]"),
+    ("rollout/ep_scans", "eval/scans", "scans per episode"),
+    ("rollout/ep_rew_mean", "eval/reward", "episode reward"),
 )
 
 
@@ -76,9 +76,8 @@ def plot_training_curves(
         for ax, (train_key, eval_key, title) in zip(axes, _PANELS, strict=True):
             xs, ys = _column(rows, train_key)
             line = ax.plot(xs, ys, label=f"{label} (train)")[0]
-            if eval_key:
-                ex, ey = _column(rows, eval_key)
-                ax.plot(ex, ey, "o--", color=line.get_color(), label=f"{label} (held-out)")
+            ex, ey = _column(rows, eval_key)
+            ax.plot(ex, ey, "o--", color=line.get_color(), label=f"{label} (held-out)")
             ax.set(title=title, xlabel="environment steps")
             ax.grid(alpha=0.3)
     axes[0].axhline(90.0, color="grey", linestyle="--", linewidth=1)

@@ -5,52 +5,30 @@ import numpy as np
 import pytest
 
 from agents.policies import PolicyPlanner, load_policy
-from agents.train import DEFAULT_HYPER, TrainConfig, main, train
+from agents.train import main, train
 from agents.training_curves import read_progress
-
-TINY = {
-    "sac": {**DEFAULT_HYPER["sac"], "learning_starts": 40, "buffer_size": 2000, "batch_size": 16},
-    "ppo": {**DEFAULT_HYPER["ppo"], "n_steps": 64, "batch_size": 32, "n_epochs": 2},
-}
-
-
-def _config(algo, motor_dir, steps=160):
-    env = {"motors": str(motor_dir), "n_points": 64, "binning": 16, "n_samples": 2000,
-           "plan_paths": False, "action_type": "3t1r", "reward": "dense"}  # fmt: skip
-    return TrainConfig(
-        algo=algo,
-        steps=steps,
-        n_envs=1,
-        env=env,
-        stage1=(8, 16),
-        stage2=(32, 32),
-        net_arch=(32,),
-        hyper=TINY[algo],
-        eval_every=80,
-        eval_episodes=1,
-        checkpoint_every=80,
-        threads=1,
-    )
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("algo", ["sac", "ppo"])
-def test_a_short_training_run_saves_a_policy_that_loads_and_acts(algo, motor_dir, tmp_path):
-    final = train(_config(algo, motor_dir), tmp_path)
+def test_a_short_training_run_saves_a_policy_that_loads_and_acts(algo, tiny_config, tmp_path):
+    final = train(tiny_config(algo), tmp_path)
     policy = load_policy(final)
     assert policy.action_type == "3t1r" and policy.n_points == 64
     cloud = np.random.default_rng(0).uniform(-1, 1, (64, 3)).astype(np.float32)
     action = policy.act({"cloud": cloud, "progress": np.array([0.2, 0.1], dtype=np.float32)})
     assert action.shape == (4,) and np.all(np.abs(action) <= 1.0)
-    for name in ("config.json", "progress.csv", "curves.png", "checkpoints/latest.zip"):
+    for name in ("config.json", "progress.csv", "curves.png", "checkpoints/latest.zip", "best.zip"):
         assert (tmp_path / name).is_file(), name
+    assert {"success", "scans"} <= json.loads((tmp_path / "best.json").read_text())["eval"].keys()
+    load_policy(tmp_path / "best.zip")
     assert json.loads((tmp_path / "config.json").read_text())["algo"] == algo
 
 
 @pytest.mark.slow
-def test_resume_continues_from_the_checkpoint_to_the_new_step_budget(motor_dir, tmp_path):
-    train(_config("sac", motor_dir, steps=80), tmp_path)
-    final = train(_config("sac", motor_dir, steps=160), tmp_path, resume=True)
+def test_resume_continues_from_the_checkpoint_to_the_new_step_budget(tiny_config, tmp_path):
+    train(tiny_config("sac", steps=80), tmp_path)
+    final = train(tiny_config("sac", steps=160), tmp_path, resume=True)
     assert json.loads(final.with_suffix(".json").read_text())["num_timesteps"] >= 160
     # the first leg's log survives the second (SB3's CSV logger truncates progress.csv)
     steps = [float(r["time/total_timesteps"]) for r in read_progress(tmp_path / "progress.csv")]
@@ -58,8 +36,8 @@ def test_resume_continues_from_the_checkpoint_to_the_new_step_budget(motor_dir, 
     assert min(steps) <= 80 < max(steps) and steps == sorted(steps)
 
 
-def test_a_trained_policy_drives_the_evaluation_through_the_planner_interface(motor_dir, tmp_path):
-    final = train(_config("ppo", motor_dir, steps=64), tmp_path)
+def test_a_trained_policy_drives_the_evaluation_through_the_planner(tiny_config, tmp_path):
+    final = train(tiny_config("ppo", steps=64), tmp_path)
     planner = PolicyPlanner.load(final)
     assert planner.env_kwargs()["n_points"] == 64
 
@@ -74,13 +52,13 @@ def test_train_cli_rejects_bad_arguments_with_exit_code_2(tmp_path, capsys):
     assert exc.value.code == 2
 
 
-def test_init_from_starts_a_run_from_a_trained_policys_weights(motor_dir, tmp_path):
+def test_init_from_starts_a_run_from_a_trained_policys_weights(tiny_config, tmp_path):
     import torch
 
     from agents.train import _build_model, _load_weights, _make_envs
 
-    source = train(_config("ppo", motor_dir, steps=64), tmp_path / "source")
-    config = replace(_config("ppo", motor_dir), init_from=str(source))
+    source = train(tiny_config("ppo", steps=64), tmp_path / "source")
+    config = replace(tiny_config("ppo"), init_from=str(source))
     env = _make_envs(config, "train", 1, 0)
     model = _build_model(config, env, tmp_path / "tuned")
     _load_weights(model, config)
