@@ -80,8 +80,11 @@ def observation_ms(env: InspectEnv, n_scans: int = 6, repeats: int = 20) -> dict
     rng = np.random.default_rng(0)
     centre, n = env.assets.p_object_centre, env.config.n_points
 
+    # one untouched copy of the grid per call (warm-up included), made outside the timing
+    fresh = [copy.deepcopy(grid) for _ in range(repeats + 1)]
+
     def incremental() -> None:
-        step_grid = copy.deepcopy(grid).add(clouds[-1])
+        step_grid = fresh.pop().add(clouds[-1])
         encode_cloud(step_grid.centroids(), centre, n, rng, voxel_m=None)
 
     def whole_cloud() -> None:
