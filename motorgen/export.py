@@ -39,11 +39,29 @@ def motor_id(index: int) -> str:
     return f"motor_{index:04d}"
 
 
+def _read_umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+# mkstemp creates its file 0600, which os.replace would carry to the final name: a dataset or a
+# policy then reads as unreadable to a teammate or to a container's non-root user. Read once, at
+# import: os.umask can only be read by setting it, which is not safe while other threads write.
+_UMASK = _read_umask()
+
+
 def atomic_write(path: Path, data: bytes) -> None:
-    """Write bytes to ``path`` through a temporary file and ``os.replace``."""
+    """Write bytes to ``path`` through a temporary file and ``os.replace``.
+
+    The file gets the mode a plain ``open(path, "wb")`` would give it: the mode of the file it
+    replaces, or 0666 less the umask for a new one.
+    """
     path.parent.mkdir(parents=True, exist_ok=True)
+    mode = path.stat().st_mode & 0o777 if path.exists() else 0o666 & ~_UMASK
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
+        os.fchmod(fd, mode)
         with os.fdopen(fd, "wb") as f:
             f.write(data)
         os.replace(tmp, path)

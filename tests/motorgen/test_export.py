@@ -102,3 +102,13 @@ def test_a_rerun_removes_temporaries_left_by_a_killed_run(tmp_path):
     generate(tmp_path, 2, 5, 1, parts=False)
     assert not stale.exists()
     assert trimesh.load(tmp_path / "motor_0001.stl").is_watertight
+
+
+def test_written_files_get_the_mode_a_plain_open_would_give(tmp_path):
+    plain = tmp_path / "plain.bin"
+    plain.write_bytes(b"x")  # open(..., "wb"): 0666 less this process's umask
+    atomic_write(tmp_path / "new.bin", b"y")
+    assert (tmp_path / "new.bin").stat().st_mode & 0o777 == plain.stat().st_mode & 0o777
+    os.chmod(plain, 0o640)
+    atomic_write(plain, b"z")  # a replaced file keeps its mode
+    assert plain.stat().st_mode & 0o777 == 0o640 and plain.read_bytes() == b"z"
