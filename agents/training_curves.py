@@ -45,12 +45,17 @@ def _legs(run_dir: Path) -> list[Path]:
     return sorted(run_dir.glob("progress-leg*.csv"), key=lambda p: int(p.stem.split("leg")[-1]))
 
 
+# runs logged by SB3's EvalCallback (before agents.training_eval) name the held-out return so
+_OLD_KEYS = {"eval/reward": "eval/mean_reward"}
+
+
 def _column(rows: list[dict[str, str]], key: str) -> tuple[list[float], list[float]]:
     xs, ys = [], []
     for row in rows:
-        if row.get(key):
+        value = row.get(key) or row.get(_OLD_KEYS.get(key, ""))
+        if value:
             xs.append(float(row["time/total_timesteps"]))
-            ys.append(float(row[key]))
+            ys.append(float(value))
     return xs, ys
 
 
@@ -70,7 +75,9 @@ def plot_training_curves(
     import matplotlib.pyplot as plt
 
     runs = labels or {progress_csv.parent.name: progress_csv}
-    fig, axes = plt.subplots(1, 3, figsize=(13, 3.6), dpi=110)
+    legend_rows = -(-2 * len(runs) // 4)  # train + held-out entry per run, four per row
+    legend_in = 0.2 * legend_rows + 0.15  # below the panels, where it hides no curve
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.6 + legend_in), dpi=110)
     for label, path in runs.items():
         rows = read_progress(path)
         for ax, (train_key, eval_key, title) in zip(axes, _PANELS, strict=True):
@@ -81,7 +88,7 @@ def plot_training_curves(
             ax.set(title=title, xlabel="environment steps")
             ax.grid(alpha=0.3)
     axes[0].axhline(90.0, color="grey", linestyle="--", linewidth=1)
-    axes[-1].legend(fontsize=7)
-    fig.tight_layout()
+    fig.legend(*axes[-1].get_legend_handles_labels(), loc="lower center", ncol=4, fontsize=7)
+    fig.tight_layout(rect=(0.0, legend_in / (3.6 + legend_in), 1.0, 1.0))
     atomic_write(png, figure_png(fig))
     plt.close(fig)
