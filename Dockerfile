@@ -1,5 +1,7 @@
-# The next-view service, built from the repository. No trained policy is baked in: policies are
-# mounted at /app/assets/policies (see docker-compose.yml); without one the heuristic serves.
+# The next-view service, built from the repository, with the shipped policies (assets/policies)
+# baked in. docker-compose.yml mounts the host's assets/policies over them, read-only, so trained
+# policies swap in without a rebuild; the service runs as uid 10001, so mounted files must be
+# readable by others (vpp-train writes them 0666 less the umask). With no policy the heuristic serves.
 FROM python:3.11-slim
 
 ENV PYTHONDONTWRITEBYTECODE=1 \
