@@ -1,7 +1,8 @@
 # The next-view service, built from the repository, with the shipped policies (assets/policies)
 # baked in. docker-compose.yml mounts the host's assets/policies over them, read-only, so trained
 # policies swap in without a rebuild; the service runs as uid 10001, so mounted files must be
-# readable by others (vpp-train writes them 0666 less the umask). With no policy the heuristic serves.
+# readable by others (vpp-train writes them 0666 less the umask). A missing default policy is
+# reported by /health; VPP_POLICY=heuristic needs no file.
 FROM python:3.11-slim
 
 ENV PYTHONDONTWRITEBYTECODE=1 \
