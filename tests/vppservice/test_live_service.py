@@ -9,6 +9,8 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from agents.cell import Cell
+from agents.nextview import POLICY_DIR
+from agents.policies import load_policy
 from vppservice.ply import write_ply_points
 
 
@@ -48,6 +50,20 @@ def test_path_starts_at_the_joints_and_ends_where_the_camera_pose_says(live, req
     cell.set_object(points=cloud.astype(float))
     assert cell.check_path(q, answer["turntable_deg"])
     assert set(answer["timings_ms"]) >= {"encode", "policy", "ik", "collision", "plan", "total"}
+
+
+def test_each_shipped_policy_answers_with_a_path_from_the_joints(live, request_json, cloud):
+    cell = Cell.default()
+    cell.set_object(points=cloud.astype(float))
+    for path in sorted(POLICY_DIR.glob("*.zip")):
+        response = _post(live, {**request_json, "policy": path.stem})
+        assert response.status_code == 200, response.text
+        answer = response.json()
+        q = np.asarray(answer["joint_path"]["q"])
+        assert answer["policy"] == path.stem
+        assert answer["action_type"] == load_policy(path).action_type
+        assert np.allclose(q[0], request_json["joints"])
+        assert cell.check_path(q, answer["turntable_deg"])
 
 
 def test_a_ply_body_gives_the_same_answer_as_json(live, request_json, cloud):
