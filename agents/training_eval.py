@@ -60,7 +60,7 @@ class EvalScore:
             scans=float(np.mean([i["scans"] for i in infos])),
             coverage=float(np.mean([i["coverage"] for i in infos])),
             reward=float(np.mean(returns)),
-            length=float(np.mean([i["scans"] + i["unreachable"] for i in infos])),
+            length=float(np.mean([i["steps"] for i in infos])),
             num_timesteps=steps,
         )
 

@@ -29,8 +29,8 @@ def test_success_ranks_first_then_fewer_scans_then_coverage():
 
 def test_a_score_is_the_mean_over_the_final_infos_of_the_episodes():
     infos = [
-        {"goal_reached": True, "scans": 4, "coverage": 91.0, "unreachable": 1},
-        {"goal_reached": False, "scans": 10, "coverage": 85.0, "unreachable": 0},
+        {"goal_reached": True, "scans": 4, "coverage": 91.0, "steps": 5},
+        {"goal_reached": False, "scans": 10, "coverage": 85.0, "steps": 10},
     ]
     score = EvalScore.from_episodes(infos, [2.0, 1.0], steps=300)
     assert score == EvalScore(0.5, 7.0, 88.0, 1.5, 7.5, 300)
