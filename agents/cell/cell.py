@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from pathlib import Path
 from typing import NamedTuple
@@ -13,7 +14,7 @@ import trimesh
 from agents.cell.collision import CollisionChecker, build_collision, fixture_mesh_turntable
 from agents.cell.config import DEFAULT_YAML, CellConfig, load_config
 from agents.cell.errors import CellInputError
-from agents.cell.ik import expand_periodic, ik_closed_form, nearest_periodic
+from agents.cell.ik import expand_periodic, ik_closed_form, ik_rows, nearest_first
 from agents.cell.joint_ranges import JointWalls
 from agents.cell.model import build_kinematics
 from agents.cell.object_body import ObjectBody
@@ -280,24 +281,19 @@ class Cell:
         """
         T = _as_pose(T_base_camera, "T_base_camera")
         q_ref = _as_q(q_current, "q_current")
-        sols = ik_closed_form(T @ self._T_camera_flange)
-        if len(sols) == 0:
+        sols = ik_rows(T @ self._T_camera_flange)
+        if not sols:
             return ReachResult(False, None, "out_of_reach", 0, 0)
-        near = nearest_periodic(sols, q_ref, self.lower, self.upper)
-        inside = ~np.isnan(near).any(axis=1)
-        if not inside.any():
-            return ReachResult(False, None, "joint_limits", len(sols), 0)
-        near = self._walls.same_side(near[inside], q_ref)
-        joinable = ~np.isnan(near).any(axis=1)
-        if not joinable.any():
-            return ReachResult(False, None, "joint_wall", len(sols), 0)
-        near = near[joinable]
-        order = np.argsort(np.abs(near - q_ref).sum(axis=1))
-        angle = np.deg2rad(turntable_deg)
-        for n, k in enumerate(order, start=1):
-            if not self._checker.collides(near[k], angle):
-                return ReachResult(True, near[k].copy(), "", len(sols), n)
-        return ReachResult(False, None, "collision", len(sols), len(order))
+        near = nearest_first(sols, q_ref, *self._walls.piece(q_ref))
+        if not near:
+            inside = nearest_first(sols, q_ref, self.lower, self.upper)
+            why = "joint_wall" if inside else "joint_limits"
+            return ReachResult(False, None, why, len(sols), 0)
+        angle = math.radians(turntable_deg)
+        for n, q in enumerate(near, start=1):
+            if not self._checker.collides(q, angle):
+                return ReachResult(True, np.array(q), "", len(sols), n)
+        return ReachResult(False, None, "collision", len(sols), len(near))
 
     # -- planning -------------------------------------------------------------------------
 

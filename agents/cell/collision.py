@@ -4,7 +4,7 @@ the self-collision matrix of the cell YAML instead of a broad phase."""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from itertools import combinations, product
 from typing import NamedTuple
 
@@ -211,28 +211,49 @@ def build_collision(
     return CollisionModel(gm, tuple(groups), tuple(margins), exact_of, radii)
 
 
+_BroadPhase = pin.BroadPhaseManager_DynamicAABBTreeCollisionManager
+
+
 class CollisionChecker:
     """Per-instance data for fast validity and clearance queries on one CollisionModel."""
 
     def __init__(self, kin: Kinematics, cm: CollisionModel) -> None:
-        """Create pinocchio and coal data for kin and cm."""
+        """Create pinocchio and coal data for kin and cm.
+
+        Three GeometryData answer validity without reading pair results in Python (~4 us a
+        pair): every pair, stopping at the first contact (the one pass a free configuration
+        needs); then, only when that pass found one, the pairs without the object's box and,
+        failing them, the box pairs, each box contact settled by its exact mesh. The first two
+        passes go through coal's dynamic AABB tree (pinocchio's broad phase, which grows each
+        box by its pair's margin): it skips the far pairs and halves a free configuration's
+        check (bench/cell_bench.py); tests/cell check it against the pair-by-pair answer.
+        """
         self._model = kin.model
         self._data = kin.model.createData()
         self._gm = cm.geom_model
-        self._gd = pin.GeometryData(cm.geom_model)
-        for req, margin in zip(self._gd.collisionRequests, cm.margins, strict=True):
-            req.security_margin = margin
-        self._exact_of = cm.exact_of
-        for k in cm.exact_of.values():
-            self._gd.deactivateCollisionPair(k)
         exact = set(cm.exact_of.values())
+        self._exact_of = cm.exact_of
+        self._gd = self._geometry_data(cm, lambda k: k not in exact)
+        self._gd_robot = self._geometry_data(cm, lambda k: k not in exact and k not in cm.exact_of)
+        self._gd_box = self._geometry_data(cm, lambda k: k in cm.exact_of)
+        self._gd_distance = self._geometry_data(cm, lambda k: k not in exact)
+        for obj in cm.geom_model.geometryObjects:
+            obj.geometry.computeLocalAABB()
+        self._broad = _BroadPhase(self._model, self._gm, self._gd)
+        self._broad_robot = _BroadPhase(self._model, self._gm, self._gd_robot)
         self._active = [k for k in range(len(cm.margins)) if k not in exact]
-        self._gd_distance = pin.GeometryData(cm.geom_model)
-        for k in exact:
-            self._gd_distance.deactivateCollisionPair(k)
         self._radii = cm.radii
         self._groups = cm.groups
         self._q = np.zeros(kin.model.nq)
+
+    @staticmethod
+    def _geometry_data(cm: CollisionModel, active: Callable[[int], bool]) -> pin.GeometryData:
+        gd = pin.GeometryData(cm.geom_model)
+        for k, (req, margin) in enumerate(zip(gd.collisionRequests, cm.margins, strict=True)):
+            req.security_margin = margin
+            if not active(k):
+                gd.deactivateCollisionPair(k)
+        return gd
 
     def _set(self, q: np.ndarray, turntable_rad: float) -> np.ndarray:
         self._q[:6] = q
@@ -252,12 +273,17 @@ class CollisionChecker:
     def collides(self, q: np.ndarray, turntable_rad: float) -> bool:
         """True if any listed pair is closer than its margin at arm q [rad], table angle [rad]."""
         q7 = self._set(q, turntable_rad)
-        if not pin.computeCollisions(self._model, self._data, self._gm, self._gd, q7, True):
+        model, data, gm = self._model, self._data, self._gm
+        if not pin.computeCollisions(model, data, self._broad, q7, True):
             return False
-        if not self._exact_of:
+        if not self._exact_of or pin.computeCollisions(model, data, self._broad_robot, q7, True):
             return True
-        pin.computeCollisions(self._model, self._data, self._gm, self._gd, q7, False)
-        return bool(self._hits())
+        pin.computeCollisions(model, data, gm, self._gd_box, q7, False)
+        return any(
+            self._gd_box.collisionResults[k].isCollision()
+            and pin.computeCollision(gm, self._gd_box, exact)
+            for k, exact in self._exact_of.items()
+        )
 
     def path_is_free(self, q_path: np.ndarray, turntable_rad: float, slack_m: float) -> bool:
         """Dense check of a joint path (straight joint-space segments between the rows [rad])

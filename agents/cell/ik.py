@@ -44,12 +44,17 @@ def ik_closed_form(T_base_flange: np.ndarray, dh: DH = UR10E_DH) -> np.ndarray:
         (K, 6) joint angles [rad], K <= 8 (shoulder x wrist x elbow branches); branches the
         pose cannot reach are dropped, so K = 0 means out of reach.
     """
+    return np.array(ik_rows(T_base_flange, dh), dtype=float).reshape(-1, 6)
+
+
+def ik_rows(T_base_flange: np.ndarray, dh: DH = UR10E_DH) -> list[tuple[float, ...]]:
+    """`ik_closed_form` as a list of 6-tuples, for callers that go on in scalar Python."""
     d1, a2, a3, d4, d5, d6 = dh
     (r00, r01, r02, x6), (r10, r11, r12, y6), (r20, _, r22, z6) = T_base_flange[:3].tolist()
     p5x, p5y, p5z = x6 - d6 * r02, y6 - d6 * r12, z6 - d6 * r22
     rho = math.hypot(p5x, p5y)
     if rho <= abs(d4):
-        return np.empty((0, 6))
+        return []
     base = math.atan2(p5y, p5x) + 0.5 * math.pi
     dev = math.acos(d4 / rho)
     sum_sq, den = a2 * a2 + a3 * a3, 2.0 * a2 * a3
@@ -72,9 +77,7 @@ def ik_closed_form(T_base_flange: np.ndarray, dh: DH = UR10E_DH) -> np.ndarray:
             for t3 in (a3_angle, -a3_angle):
                 t2 = phi - math.atan2(a3 * math.sin(t3), a2 + a3 * c3)
                 out.append((t1, t2, t3, t234 - t2 - t3, w * a5, t6))
-    if not out:
-        return np.empty((0, 6))
-    return (np.array(out) + math.pi) % _TWO_PI - math.pi
+    return [tuple((x + math.pi) % _TWO_PI - math.pi for x in row) for row in out]
 
 
 def expand_periodic(q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
@@ -96,24 +99,42 @@ def expand_periodic(q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.n
     return cand[usable]
 
 
-def nearest_periodic(
-    q: np.ndarray, q_ref: np.ndarray, lower: np.ndarray, upper: np.ndarray
-) -> np.ndarray:
-    """For each row, the 2 pi equivalent nearest to q_ref joint by joint, within the limits.
+def nearest_first(
+    rows: list[tuple[float, ...]], q_ref: np.ndarray, lower: np.ndarray, upper: np.ndarray
+) -> list[list[float]]:
+    """Each row's 2 pi equivalent nearest to q_ref joint by joint within the bounds, rows
+    with a joint that has none dropped, nearest to q_ref (joint-space L1) first.
 
     Kinematics and collision are 2 pi periodic and the distance is a sum over joints, so this
     is the only equivalent a nearest-solution search has to look at.
 
+    Scalar Python on purpose: on at most 8 rows, the dozen numpy calls this replaces cost more
+    than the arithmetic (reach() spent ~100 us of its ~200 us in them).
+
     Args:
-        q: (K, 6) joint angles [rad].
+        rows: joint angle rows [rad] (`ik_rows`).
         q_ref: (6,) reference configuration [rad].
-        lower: (6,) lower joint limits [rad].
-        upper: (6,) upper joint limits [rad].
+        lower: (6,) lower bounds [rad] (the limits, or `JointWalls.piece`).
+        upper: (6,) upper bounds [rad].
 
     Returns:
-        (K, 6) joint angles [rad]; a joint with no equivalent inside its limits is NaN.
+        Rows of 6 joint angles [rad].
     """
-    near = q_ref + (q - q_ref + math.pi) % _TWO_PI - math.pi
-    near = np.where(near > upper, near - _TWO_PI, near)
-    near = np.where(near < lower, near + _TWO_PI, near)
-    return np.where((near >= lower) & (near <= upper), near, np.nan)
+    ref, lo, hi = q_ref.tolist(), lower.tolist(), upper.tolist()
+    found = []
+    for row in rows:
+        near, dist = [], 0.0
+        for x, r, a, b in zip(row, ref, lo, hi, strict=True):
+            y = r + (x - r + math.pi) % _TWO_PI - math.pi
+            if y > b:
+                y -= _TWO_PI
+            elif y < a:
+                y += _TWO_PI
+            if not a <= y <= b:
+                break
+            near.append(y)
+            dist += abs(y - r)
+        else:
+            found.append((dist, near))
+    found.sort(key=lambda item: item[0])
+    return [near for _, near in found]

@@ -48,22 +48,19 @@ class JointWalls:
                 return joint, math.degrees(float(between[0]))
         return None
 
-    def same_side(self, q: np.ndarray, q_ref: np.ndarray) -> np.ndarray:
-        """q (K, 6) moved, joint by joint, to its 2 pi equivalent on q_ref's side of every wall
-        (rows with no such equivalent inside the limits become NaN).
+    def piece(self, q_ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The joint limits narrowed, joint by joint, to the piece between walls that holds
+        q_ref: (6,) lower, (6,) upper [rad].
 
-        Within one piece between walls (at most 2 pi wide) exactly one equivalent can lie, so
-        this only changes rows whose nearest equivalent sits across a wall.
+        A configuration is joinable to q_ref only inside these bounds; each piece is at most
+        2 pi wide, so at most one 2 pi equivalent of a joint value lies in it, and the nearest
+        equivalent within these bounds is the one on q_ref's side.
         """
-        out = np.array(q, dtype=float)
+        lo, hi = self._lower.copy(), self._upper.copy()
         for joint, walls in zip(self.joints, self._walls, strict=True):
-            side = np.searchsorted(walls, q_ref[joint])
-            original = out[:, joint].copy()
-            moved = np.full_like(original, np.nan)
-            for shift in (0.0, _TWO_PI, -_TWO_PI):
-                cand = original + shift
-                ok = (np.searchsorted(walls, cand) == side) & (cand >= self._lower[joint])
-                ok &= (cand <= self._upper[joint]) & np.isnan(moved)
-                moved = np.where(ok, cand, moved)
-            out[:, joint] = moved
-        return out
+            side = int(np.searchsorted(walls, q_ref[joint]))
+            if side > 0:
+                lo[joint] = max(lo[joint], walls[side - 1])
+            if side < len(walls):
+                hi[joint] = min(hi[joint], walls[side])
+        return lo, hi

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from agents.cell import Cell, CellInputError, stand_in_motor
+from agents.cell import Cell, CellInputError, T_turntable_view, stand_in_motor
 
 STATION = {"table", "turntable", "plate", "jaw", "object"}
 
@@ -111,3 +111,42 @@ def test_jaws_close_on_the_object_width():
 def test_set_object_rejects_bad_input(kwargs, match):
     with pytest.raises(CellInputError, match=match):
         Cell.default().set_object(**kwargs)
+
+
+def _pairwise_collides(cell: Cell, q: np.ndarray, angle_rad: float) -> bool:
+    """The reference answer: every listed pair asked on its own (no broad phase), the object
+    by its exact mesh, each pair at its own margin."""
+    import pinocchio as pin
+
+    cm = cell._collision
+    gd = pin.GeometryData(cm.geom_model)
+    boxes = set(cm.exact_of)
+    for k, req in enumerate(gd.collisionRequests):
+        req.security_margin = cm.margins[k]
+    q7 = np.append(q, angle_rad)
+    model = cell._kin.model
+    pin.updateGeometryPlacements(model, model.createData(), cm.geom_model, gd, q7)
+    return any(
+        pin.computeCollision(cm.geom_model, gd, k) for k in range(len(cm.margins)) if k not in boxes
+    )
+
+
+def test_the_broad_phase_check_agrees_with_asking_every_pair(motor_cell):
+    """Near-contact configurations (reachable views, joints nudged) and random ones: the
+    checker's two-stage broad-phase answer equals asking each pair at its margin."""
+    rng = np.random.default_rng(3)
+    free = [motor_cell.q_home]
+    for deg in (0.0, 90.0, 200.0):
+        for phi, theta in ((60.0, 40.0), (100.0, 30.0), (120.0, 60.0)):
+            T = motor_cell.T_base_turntable @ T_turntable_view(phi, theta, 0.45)
+            res = motor_cell.reach(T, deg, motor_cell.q_home)
+            if res.ok:
+                free.append(res.q)
+    checker, answers = motor_cell._checker, []
+    for i in range(600):
+        q = free[i % len(free)] + rng.normal(0.0, 0.25, 6) if i < 450 else rng.uniform(-3, 3, 6)
+        angle = float(rng.uniform(0.0, 2 * np.pi))
+        got = checker.collides(q, angle)
+        assert got == _pairwise_collides(motor_cell, q, angle), (q, angle)
+        answers.append(got)
+    assert 0.1 < np.mean(answers) < 0.9  # both answers occur

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from agents.cell import ik_closed_form
-from agents.cell.ik import expand_periodic, nearest_periodic
+from agents.cell.ik import expand_periodic, nearest_first
 
 
 def _wrap(a):
@@ -56,16 +56,21 @@ def test_out_of_reach_pose_gives_no_solution():
     assert ik_closed_form(T).shape == (0, 6)
 
 
-def test_nearest_periodic_stays_in_limits_and_near_the_reference():
+def test_nearest_first_stays_in_limits_and_near_the_reference():
     lower, upper = np.full(6, -2 * np.pi), np.full(6, 2 * np.pi)
     upper[2], lower[2] = np.pi, -np.pi
     q = np.array([[3.0, -3.0, 0.5, -0.1, 0.1, 2.0]])
     ref = np.array([5.5, -5.5, 0.0, 6.0, -6.0, 0.0])
-    near = nearest_periodic(q, ref, lower, upper)[0]
+    (near,) = nearest_first([tuple(q[0])], ref, lower, upper)
     np.testing.assert_allclose(near, [3.0, -3.0, 0.5, -0.1 + 2 * np.pi, 0.1 - 2 * np.pi, 2.0])
     # An equivalent past the limit is not offered: the joint stays at its own value.
-    assert nearest_periodic(q, np.full(6, 6.2), lower, upper)[0][4] == pytest.approx(0.1)
+    assert nearest_first([tuple(q[0])], np.full(6, 6.2), lower, upper)[0][4] == pytest.approx(0.1)
     assert expand_periodic(q, lower, upper).shape == (32, 6)
+    # A row with a joint that has no equivalent inside the bounds is dropped; nearest first.
+    lower[0], upper[0] = 1.0, 2.0
+    rows = [(1.5, 0, 0, 0, 0, 0.3), (1.5, 0, 0, 0, 0, 0.1), (2.5, 0, 0, 0, 0, 0)]
+    near = nearest_first(rows, np.full(6, 0.0), lower, upper)
+    assert [r[5] for r in near] == pytest.approx([0.1, 0.3])
 
 
 @pytest.mark.parametrize("shape", [(3, 3), (4,)])

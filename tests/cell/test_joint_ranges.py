@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from agents.cell import T_turntable_view
+from agents.cell.ik import nearest_first
 from agents.cell.joint_ranges import JointWalls
 
 
@@ -50,15 +51,16 @@ def test_reach_returns_the_solution_on_the_current_side_of_the_wall(cell):
         assert cell.plan(q_ref, res.q, 0.0).ok
 
 
-def test_same_side_moves_rows_by_two_pi_or_drops_them():
+def test_piece_keeps_the_nearest_equivalent_on_the_reference_side_or_drops_it():
     lower, upper = np.full(6, -2 * np.pi), np.full(6, 2 * np.pi)
     walls = JointWalls([(1, 90.0)], lower, upper)
     q_ref = np.zeros(6)
     q_ref[1] = np.deg2rad(200.0)  # in (90, 360)
-    rows = np.zeros((2, 6))
-    rows[0, 1] = np.deg2rad(-100.0)  # its +360 equivalent (260) is on q_ref's side
-    rows[1, 1] = np.deg2rad(45.0)  # 405 is outside the limits, -315 on the other side
-    out = walls.same_side(rows, q_ref)
-    assert out[0, 1] == pytest.approx(np.deg2rad(260.0))
-    assert np.isnan(out[1]).all() or np.isnan(out[1, 1])
+    lo, hi = walls.piece(q_ref)
+    assert np.rad2deg([lo[1], hi[1]]) == pytest.approx([90.0, 360.0])
+    assert np.array_equal(np.delete(lo, 1), np.delete(lower, 1))
+    rows = [(0, np.deg2rad(-100.0), 0, 0, 0, 0)]  # its +360 equivalent (260) is on q_ref's side
+    rows.append((0, np.deg2rad(45.0), 0, 0, 0, 0))  # 405 is outside the limits, -315 across
+    (out,) = nearest_first(rows, q_ref, lo, hi)
+    assert out[1] == pytest.approx(np.deg2rad(260.0))
     assert walls.crossed(np.zeros(6), q_ref) == (1, pytest.approx(90.0))

@@ -13,8 +13,16 @@ import pytest
 
 from vppservice.client import RetryPolicy, ServiceCallError, VppClient
 
-HEALTH = {"status": "ready", "default_policy": "p", "policies": ["p"], "cells": 1,
-          "version": "0.1.0", "commit": "abc", "policy_sha256": {}, "pid": 1}
+HEALTH = {
+    "status": "ready",
+    "default_policy": "p",
+    "policies": ["p"],
+    "cells": 1,
+    "version": "0.1.0",
+    "commit": "abc",
+    "policy_sha256": {},
+    "pid": 1,
+}
 Q = [0.0] * 6
 
 
