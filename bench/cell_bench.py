@@ -2,9 +2,9 @@
 earlier capsule model, side by side in one run.
 
 Prints, for each model: reach() median (IK + nearest branch + collision of the chosen
-solution), is_valid() median, planning time median / p95 from home and view to view, where the
-straight line is blocked (RRTConnect), the reachable fraction of the view sector; then the time
-to fail between configurations on the two sides of the shoulder-lift wall, with and without the
+solution; each input's best of 5 rounds), is_valid() median, planning time median / p95 from
+home and view to view, where the straight line is blocked (RRTConnect), the reachable
+fraction of the view sector; then the time to fail between configurations on the two sides of the shoulder-lift wall, with and without the
 joint walls; and the ratio mesh / capsule of every figure. Baselines measured in the same run:
 one pinocchio forward-kinematics call, and closed-form IK.
 
@@ -25,15 +25,22 @@ from agents.cell import Cell, T_turntable_view, ik_closed_form, load_config, sta
 PHI_DEG, THETA_DEG, R_M = (45.0, 135.5), (22.5, 67.5), (0.35, 1.1)
 
 
-def _median_us(fn, args: list) -> float:
-    """Median wall time of fn(*a) over the argument list [us] (each call timed alone)."""
+def _median_us(fn, args: list, rounds: int = 5) -> float:
+    """Median over the argument list of each call's best wall time in `rounds` rounds [us].
+
+    The host's speed drifts by 2-3x within minutes on this shared VM (the same FK call took
+    0.8 us in one run and 1.9 us in the next); each argument's best of five rounds keeps a
+    slow stretch from moving the median, and every figure it is compared with is taken the
+    same way in the same run.
+    """
     fn(*args[0])
-    times = []
-    for a in args:
-        t0 = time.perf_counter()
-        fn(*a)
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times) * 1e6)
+    times = np.empty((rounds, len(args)))
+    for r in range(rounds):
+        for i, a in enumerate(args):
+            t0 = time.perf_counter()
+            fn(*a)
+            times[r, i] = time.perf_counter() - t0
+    return float(np.median(times.min(axis=0)) * 1e6)
 
 
 def _views(rng: np.random.Generator, n: int) -> np.ndarray:
@@ -133,7 +140,7 @@ def main() -> None:
     cell = _cell("meshes")
     model, data = cell._kin.model, cell._kin.model.createData()
     q7 = np.zeros(model.nq)
-    fk_us = _median_us(lambda: pin.forwardKinematics(model, data, q7), [()] * 5000)
+    fk_us = _median_us(lambda: pin.forwardKinematics(model, data, q7), [()] * 1000)
     poses = [(cell.fk_flange(q),) for q in np.random.default_rng(1).uniform(-3, 3, (2000, 6))]
     print(f"baseline pinocchio forwardKinematics median {fk_us:.2f} us; "
           f"IK closed form median {_median_us(ik_closed_form, poses):.2f} us")  # fmt: skip
