@@ -4,9 +4,10 @@ earlier capsule model, side by side in one run.
 Prints, for each model: reach() median (IK + nearest branch + collision of the chosen
 solution; each input's best of 5 rounds), is_valid() median, planning time median / p95 from
 home and view to view, where the straight line is blocked (RRTConnect), the reachable
-fraction of the view sector; then the time to fail between configurations on the two sides of the shoulder-lift wall, with and without the
-joint walls; and the ratio mesh / capsule of every figure. Baselines measured in the same run:
-one pinocchio forward-kinematics call, and closed-form IK.
+fraction of the view sector; then the time to fail between configurations on the two sides of
+the shoulder-lift wall, with and without the joint walls; and the ratio mesh / capsule of
+every figure. Baselines measured in the same run: one pinocchio forward-kinematics call, and
+closed-form IK.
 
     .venv/bin/python bench/cell_bench.py [--plans 100] [--samples 2000]
 """
