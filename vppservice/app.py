@@ -10,6 +10,7 @@ is overloaded or not ready.
 from __future__ import annotations
 
 import logging
+import re
 import sys
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
@@ -62,6 +63,8 @@ def _install_handlers(app: FastAPI) -> None:
     async def http_error(request: Request, exc: HTTPException) -> JSONResponse:
         response = error_response(request.scope, exc.status_code, str(exc.detail))
         response.headers.update(exc.headers or {})
+        if exc.status_code == 405:
+            response.headers["Allow"] = ", ".join(_allowed_methods(app, request.scope))
         return response
 
     @app.exception_handler(NoReachableViewError)
@@ -77,6 +80,20 @@ def _install_handlers(app: FastAPI) -> None:
     @app.exception_handler(CellError)
     async def cell_error(request: Request, exc: CellError) -> JSONResponse:
         return error_response(request.scope, 422, str(exc))
+
+
+def _allowed_methods(app: FastAPI, scope: dict) -> list[str]:
+    """Every method the OpenAPI document lists for the request's path.
+
+    Starlette's 405 names only the methods of the first route whose path matched, so a path
+    served by two routes (GET and DELETE /sessions/{id}) was advertised as GET only; RFC 9110
+    wants all of them in ``Allow``, and the document is what clients read.
+    """
+    path = scope["path"]
+    for template, operations in app.openapi()["paths"].items():
+        if re.fullmatch(re.sub(r"\\\{[^/]+?\\\}", "[^/]+", re.escape(template)), path):
+            return sorted(method.upper() for method in operations)
+    return []
 
 
 def _add_request_schema(app: FastAPI) -> None:

@@ -65,6 +65,13 @@ def test_every_refusal_is_the_one_typed_error_model_with_the_request_id(
     assert error.request_id == response.headers["X-Request-ID"]
 
 
+def test_a_405_names_every_method_the_path_serves(client):
+    response = client.options("/sessions/0123456789abcdef0123456789abcdef")
+    assert response.status_code == 405
+    assert set(response.headers["Allow"].split(", ")) >= {"GET", "DELETE"}
+    assert client.put("/next-view").headers["Allow"] == "POST"
+
+
 def test_a_bug_answers_500_with_the_request_id_not_a_503():
     async def buggy(scope, receive, send):
         raise IndexError("a bug")
