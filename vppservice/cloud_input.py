@@ -39,7 +39,6 @@ __all__ = [
     "CloudReport",
     "NormalisedCloud",
     "PartRegion",
-    "finite_points",
     "frame_transform",
     "normalise_cloud",
 ]
@@ -138,15 +137,20 @@ class NormalisedCloud(NamedTuple):
     report: CloudReport
 
 
-def finite_points(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The rows without NaN or Inf, and the mask of kept rows.
+def _columns(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """x, y, z as contiguous 1-D arrays: every later pass over millions of points reads one
+    contiguous column instead of a 12-byte stride (a full frame's normalisation went from 0.50
+    to 0.12 s this way, bench/service_bench.py)."""
+    return tuple(np.ascontiguousarray(points[:, i]) for i in range(3))  # type: ignore[return-value]
 
-    A row's sum is finite exactly when its three values are (NaN and Inf propagate; sums beyond
-    float range are far outside any station anyway), and summing is one pass instead of a boolean
-    (N, 3) table and its reduction.
-    """
-    keep = np.isfinite(points.sum(axis=1))
-    return points[keep], keep
+
+def _finite_rows(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """A row's sum is finite exactly when its three values are (NaN and Inf propagate; sums
+    beyond float range are far outside any station anyway): two additions, not a boolean
+    (N, 3) table and its reduction."""
+    s = x + y
+    s += z
+    return np.isfinite(s)
 
 
 def _check_limit(points: np.ndarray, keep: np.ndarray, scale: float, frame: str) -> None:
@@ -162,17 +166,24 @@ def _check_limit(points: np.ndarray, keep: np.ndarray, scale: float, frame: str)
     )
 
 
-def _transform(points: np.ndarray, T: np.ndarray, scale: float) -> np.ndarray:
-    """T applied to ``points * scale``, in the points' own precision (float32 for a scanner's
-    frame: 0.1 um at 1 m), one column at a time: no BLAS threads for an (N, 3) x (3, 3) product
-    (their busy-waiting costs more than it, as in agents.scanner.acquire) and no float64 copy of
-    millions of points that the region crop then mostly drops."""
-    R = (T[:3, :3] * scale).astype(points.dtype)
-    t = T[:3, 3].astype(points.dtype)
-    out = np.empty_like(points)
-    x, y, z = points[:, 0], points[:, 1], points[:, 2]
-    for i in range(3):
-        out[:, i] = x * R[i, 0] + y * R[i, 1] + z * R[i, 2] + t[i]
+def _within_limit(columns: tuple[np.ndarray, ...], scale: float) -> bool:
+    """Whether every finite coordinate is within the limit (NaN ignored, Inf counts: the exact
+    check then decides on the finite rows)."""
+    if not len(columns[0]):
+        return True
+    hi = max(float(np.fmax.reduce(c)) for c in columns)
+    lo = min(float(np.fmin.reduce(c)) for c in columns)
+    return max(hi, -lo) * scale <= COORDINATE_LIMIT_M
+
+
+def _row(columns: tuple[np.ndarray, ...], R: np.ndarray, t: float) -> np.ndarray:
+    """One coordinate of the transformed points: R . (x, y, z) + t, column by column (no BLAS
+    threads for an (N, 3) x (3, 3) product, and no float64 copy of millions of points)."""
+    x, y, z = columns
+    out = x * R[0]
+    out += y * R[1]
+    out += z * R[2]
+    out += t
     return out
 
 
@@ -218,18 +229,31 @@ def normalise_cloud(
     raw = np.asarray(points).reshape(-1, 3)
     if raw.dtype not in (np.float32, np.float64):
         raw = raw.astype(np.float64)
-    finite, keep = finite_points(raw)
-    if received and not len(finite):
+    cols = _columns(raw)
+    finite = _finite_rows(*cols)
+    n = int(np.count_nonzero(finite))
+    if received and not n:
         raise CloudInputError(f"none of the {received} points is finite (all have NaN or Inf)")
     scale = UNITS_M[units]
-    _check_limit(finite, keep, scale, frame)
-    points_object = _transform(finite, np.asarray(T_object_frame, dtype=np.float64), scale)
-    inside = region.inside(points_object)
-    n_inside = int(inside.sum())
-    n = len(points_object)
+    if not _within_limit(cols, scale):
+        _check_limit(raw[finite], finite, scale, frame)
+    T = np.asarray(T_object_frame, dtype=np.float64)
+    R = (T[:3, :3] * scale).astype(raw.dtype)
+    t = T[:3, 3].astype(raw.dtype)
+    # Height first: the band above the plate drops most of a frame (table, floor) before the
+    # other two coordinates are computed. NaN rows compare False; `finite` drops Inf ones.
+    z = _row(cols, R[2], t[2])
+    band = finite & (z >= region.z_min_m) & (z <= region.z_max_m)
+    cols = tuple(c[band] for c in cols)
+    z = z[band]
+    x, y = _row(cols, R[0], t[0]), _row(cols, R[1], t[1])
+    inside = x * x + y * y <= region.radius_m**2
+    n_inside = int(np.count_nonzero(inside))
     if n and n_inside < min(region.min_points, n):
+        every = _columns(raw[finite])
+        points_object = np.stack([_row(every, R[i], t[i]) for i in range(3)], axis=1)
         raise CloudInputError(_region_error(points_object, n_inside, region))
-    kept = points_object[inside].astype(np.float64)
+    kept = np.stack([x[inside], y[inside], z[inside]], axis=1).astype(np.float64)
     downsampled = len(kept) > max_points
     if downsampled:
         kept = VoxelGrid(voxel_m).add(kept).centroids()

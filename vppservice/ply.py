@@ -99,7 +99,9 @@ def read_ply_points(data: bytes, max_points: int) -> np.ndarray:
         max_points: most vertices accepted (checked on the header, before parsing).
 
     Returns:
-        (N, 3) float32 positions, in the units the file holds.
+        (N, 3) float32 positions, in the units the file holds; read-only, and for a binary
+        little-endian float file a strided view into ``data`` (no copy: the cloud's
+        normalisation copies what it keeps, column by column).
 
     Raises:
         BadPlyError: the file is malformed, truncated, lacks x/y/z, or has too many vertices.
@@ -125,10 +127,31 @@ def read_ply_points(data: bytes, max_points: int) -> np.ndarray:
     sizes = [n * d.itemsize for (_, n, _), d in zip(elements, dtypes, strict=False)]
     if fmt != "ascii":
         _check_body_size(len(data) - offset, sum(sizes), elements[k + 1 :], order)
-    body = data[offset + sum(sizes[:k]) :]
+    body = memoryview(data)[offset + sum(sizes[:k]) :]  # a view: a frame's body is ~95 MB
+    xyz = _xyz_view(body, fmt, dtype, count)
+    if xyz is not None:
+        return xyz if xyz.dtype == np.float32 else xyz.astype(np.float32)
     table = _vertex_table(body, fmt, dtype, count, more_elements=k + 1 < len(elements))
     points = np.stack([table["x"], table["y"], table["z"]], axis=1)
     return points.astype(np.float32, copy=False)  # a float32 file: no second copy
+
+
+def _xyz_view(body: memoryview, fmt: str, dtype: np.dtype, count: int) -> np.ndarray | None:
+    """The (N, 3) positions as a view of the binary body when x, y, z are three consecutive
+    values of one type (every scanner's layout), else None.
+
+    The view replaces a copy of the body, three strided field copies and their stack (a full
+    2448 x 2048 frame: 216 ms before, bench/service_bench.py).
+    """
+    if fmt == "ascii":
+        return None
+    fields = dtype.fields or {}
+    (tx, ox), (ty, oy), (tz, oz) = (fields[n][:2] for n in ("x", "y", "z"))
+    if not (tx == ty == tz and oy == ox + tx.itemsize and oz == oy + tx.itemsize):
+        return None
+    xyz = np.dtype({"names": ["xyz"], "formats": [(tx, 3)], "offsets": [ox],
+                    "itemsize": dtype.itemsize})  # fmt: skip
+    return np.frombuffer(body, dtype=xyz, count=count)["xyz"]
 
 
 def _check_body_size(
@@ -154,11 +177,11 @@ def _check_body_size(
 
 
 def _vertex_table(
-    body: bytes, fmt: str, dtype: np.dtype, count: int, more_elements: bool
+    body: memoryview, fmt: str, dtype: np.dtype, count: int, more_elements: bool
 ) -> Mapping[str, np.ndarray]:
     names = dtype.names or ()
     if fmt == "ascii":
-        rows = body.decode("ascii", errors="replace").split("\n")
+        rows = bytes(body).decode("ascii", errors="replace").split("\n")
         if not more_elements and any(r.strip() for r in rows[count:]):
             raise BadPlyError(f"ascii PLY: more than the {count} vertex rows its header declares")
         rows = rows[:count]
