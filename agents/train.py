@@ -31,7 +31,9 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
 from agents.cli_checks import HelpFormatter, add_version, check_output_dir, check_policy_zip
 from agents.env import ENV_ID
+from agents.env.inspect_env import CEILINGS
 from agents.env.part_args import add_part_arguments, check_parts
+from agents.env.placement import PLACEMENTS
 from agents.policies.load import ALGORITHMS
 from agents.policies.pcn import PCNExtractor
 from agents.training_curves import keep_progress_leg, plot_training_curves
@@ -310,6 +312,20 @@ def _parser() -> argparse.ArgumentParser:
         help="table action: turn by or turn to (the published definition)",
     )
     p.add_argument("--steps", type=int, default=TrainConfig.steps, help="environment steps")
+    p.add_argument(
+        "--placement",
+        choices=sorted(PLACEMENTS),
+        default="nominal",
+        help="how the parts lie in the clamp (agents.env.placement; yaw: any turn, side or "
+        "standing, for domain randomisation)",
+    )
+    p.add_argument(
+        "--ceiling",
+        choices=CEILINGS,
+        default="exact",
+        help="coverable ceiling of a turned part: its own, or the unturned part's (one per part "
+        "and pose; an approximation for training, see InspectEnv)",
+    )
     add_part_arguments(p)
     p.add_argument("--seed", type=int, default=0, help="seed of networks, envs and evaluation")
     p.add_argument("--n-envs", type=int, default=TrainConfig.n_envs, help="parallel envs")
@@ -390,6 +406,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         "n_points": args.n_points,
         "motors": str(args.motors) if args.motors else None,
         "units": args.units,
+        "placement": args.placement,
+        "ceiling": args.ceiling,
     }
     config = TrainConfig(
         algo=args.algo,

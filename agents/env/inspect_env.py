@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import copy
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, ClassVar, NamedTuple
 
@@ -29,10 +29,14 @@ from agents.env.render import coverage_frame
 from agents.env.rewards import REWARDS, RewardInput
 from agents.scanner import DEFAULT_VOXEL_M, CameraModel, VoxelGrid, acquire
 
-__all__ = ["GOAL_BASES", "EnvConfig", "InspectEnv"]
+__all__ = ["CEILINGS", "GOAL_BASES", "EnvConfig", "InspectEnv"]
 
 # what Psi is measured against: the part's whole surface, or the surface the sector can see at all
 GOAL_BASES = ("coverable", "surface")
+# how a turned part's coverable ceiling is had: computed for its clamping, or taken from the same
+# part with yaw 0 (same slide and pose): one ceiling per part and pose when training on random
+# yaws instead of one per episode (4-15 s each); an approximation, see InspectEnv
+CEILINGS = ("exact", "unturned")
 # built parts kept per environment: a random placement builds a new one every episode
 _MAX_ASSETS = 32
 
@@ -58,9 +62,12 @@ class EnvConfig:
     goal_basis: str = "coverable"
     turntable: str = "relative"
     placement: str | Placement | PlacementDistribution = "nominal"
+    ceiling: str = "exact"
 
     def __post_init__(self) -> None:
         resolve_placement(self.placement)
+        if self.ceiling not in CEILINGS:
+            raise ValueError(f"ceiling {self.ceiling!r} must be one of {CEILINGS}")
         if self.action_type not in MAPPERS:
             raise ValueError(f"action_type {self.action_type!r} must be one of {sorted(MAPPERS)}")
         if self.reward not in REWARDS:
@@ -157,7 +164,12 @@ class InspectEnv(gym.Env):
     "nominal" (default: as motorgen writes it), "random" (a seeded draw per episode: yaw 0..360 deg,
     offset along the jaws, side or standing), a ``Placement`` or a ``PlacementDistribution``;
     see ``agents.env.placement``; ``reset(options={"placement": Placement(...)})`` sets one
-    episode's).
+    episode's), ``ceiling`` ("exact" (default): the coverable ceiling of the episode's clamping;
+    "unturned": a turned part takes the ceiling of the same part with yaw 0, same slide and pose,
+    so training on random yaws computes one ceiling per part and pose, not one per episode. Part,
+    jaws and look-at turn together, so the two differ only by the clamp plate and the table
+    top, which do not turn, and by where the ceiling's 15 deg table grid falls: 0 to 0.05 % of the
+    samples, tests/env/test_placement.py; for training, never for evaluation).
 
     ``info["placement"]`` = ``{yaw_deg, offset_m, pose}`` of the episode's clamping.
     """
@@ -331,9 +343,12 @@ class InspectEnv(gym.Env):
         its occupied ``DEFAULT_VOXEL_M`` voxels (what the observation samples from)."""
         return self._voxels.centroids()
 
-    def _select_motor(self, index: int, placement: Placement) -> None:
+    def _built(self, index: int, placement: Placement) -> MotorAssets:
         key = (index, placement)
         if key not in self._assets:
+            coverable = None
+            if self.config.ceiling == "unturned" and placement.yaw_deg != 0.0:
+                coverable = self._built(index, replace(placement, yaw_deg=0.0)).coverable
             if len(self._assets) >= _MAX_ASSETS:
                 del self._assets[next(iter(self._assets))]  # the oldest: dicts keep insertion order
             entry = self.motors.entries[index]
@@ -345,7 +360,12 @@ class InspectEnv(gym.Env):
                 seed=entry.seed,
                 ceiling_dir=self.motors.ceiling_dir,
                 placement=placement,
+                coverable=coverable,
             )
+        return self._assets[key]
+
+    def _select_motor(self, index: int, placement: Placement) -> None:
+        self._built(index, placement)
         self._motor_index = index
         self.placement = placement
         self.cell.set_body(self.assets.body)

@@ -34,6 +34,9 @@ class MotorAssets:
         seed: seed of the coverage sampling.
         ceiling_dir: cache folder of the coverable ceiling (None: recompute).
         placement: how the part lies in the clamp (default: as written).
+        coverable: the ceiling to use instead of computing it (``InspectEnv(ceiling=
+            "unturned")``: the same part's with yaw 0; the samples correspond one to one, since
+            a turn moves them without changing the seeded draw).
     """
 
     def __init__(
@@ -45,6 +48,7 @@ class MotorAssets:
         seed: int,
         ceiling_dir: Path | None,
         placement: Placement = NOMINAL,
+        coverable: np.ndarray | None = None,
     ) -> None:
         self.placement = placement
         mesh = placement.apply(mesh)
@@ -58,9 +62,12 @@ class MotorAssets:
         )
         self.p_object_centre = p_object_centre(mesh.vertices)
         self.p_turntable_lookat = p_turntable_lookat(cell, self.p_object_centre)
-        self.coverable = coverable_mask(
-            self.coverage, fixture, T_turntable_object0(cell), self.p_turntable_lookat, ceiling_dir
-        )
+        if coverable is None:
+            coverable = coverable_mask(
+                self.coverage, fixture, T_turntable_object0(cell), self.p_turntable_lookat,
+                ceiling_dir,
+            )  # fmt: skip
+        self.coverable = coverable
         self.n_coverable = max(int(np.count_nonzero(self.coverable)), 1)
 
     def psi(self, basis: str) -> float:

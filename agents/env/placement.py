@@ -142,10 +142,12 @@ class PlacementDistribution:
         return Placement(yaw, offset, pose)
 
 
-# what InspectEnv(placement=NAME) means
+# what InspectEnv(placement=NAME) means; "yaw": any turn, side or standing, not slid (with
+# InspectEnv(ceiling="unturned") one coverable ceiling per part and pose: the training draw)
 PLACEMENTS: dict[str, Placement | PlacementDistribution] = {
     "nominal": NOMINAL,
     "random": PlacementDistribution(),
+    "yaw": PlacementDistribution(offset_m=(0.0, 0.0)),
 }
 
 

@@ -154,3 +154,24 @@ def test_bad_placement_arguments_are_refused_by_the_env(motor_dir):
     with pytest.raises(ValueError, match="placement"):
         env.reset(options={"placement": "turned"})
     assert NOMINAL.is_nominal and not TURNED.is_nominal
+
+
+@pytest.mark.parametrize("pose", ["side", "standing"])
+def test_an_unturned_ceiling_is_the_yaw_zero_ones_and_close_to_the_exact_one(make, pose):
+    """ceiling="unturned" takes a turned part's ceiling from the same part at yaw 0 (one per part
+    and pose); it differs from the exact ceiling only where the unturned plate and table grid
+    change what is seen: a few samples, measured here."""
+    exact, unturned = make(), make(ceiling="unturned")
+    u, v = exact.unwrapped, unturned.unwrapped
+    options = {"motor_index": 2, "placement": Placement(yaw_deg=0.0, pose=pose)}
+    exact.reset(seed=0, options=options)
+    at_zero = u.assets.coverable.copy()
+    differing = []
+    for yaw in (37.0, 200.0):
+        options["placement"] = Placement(yaw_deg=yaw, pose=pose)
+        exact.reset(seed=0, options=options)
+        unturned.reset(seed=0, options=options)
+        assert np.array_equal(v.assets.coverable, at_zero)
+        assert np.array_equal(v.assets.coverage.points, u.assets.coverage.points)
+        differing.append(np.mean(u.assets.coverable != v.assets.coverable))
+    assert max(differing) < 0.005, differing  # measured: 0 to 0.05 % of the samples
