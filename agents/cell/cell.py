@@ -168,7 +168,8 @@ class Cell:
     def set_body(self, body: ObjectBody | None) -> None:
         """Clamp an already built object body (None empties the clamp); jaws follow its width."""
         self.object_body = body
-        self._collision = build_collision(self._kin, self.config, self._robot, body)
+        radii = np.max(list(self.motion_radii.values()), axis=0)
+        self._collision = build_collision(self._kin, self.config, self._robot, body, radii)
         self._checker = CollisionChecker(self._kin, self._collision)
 
     def fixture_mesh_object(self) -> trimesh.Trimesh:

@@ -17,7 +17,7 @@ from agents.cell.config import CellConfig
 from agents.cell.errors import CellConfigError
 from agents.cell.model import Kinematics
 from agents.cell.object_body import ObjectBody
-from agents.cell.resolution import densify, motion_radii
+from agents.cell.resolution import densify
 from agents.cell.robot_geometry import ROBOT, Body
 
 STATION = ("table", "turntable", "plate", "jaw", "object")
@@ -165,7 +165,11 @@ def checked_pairs(cfg: CellConfig) -> set[frozenset[str]]:
 
 
 def build_collision(
-    kin: Kinematics, cfg: CellConfig, robot: Sequence[Body], body: ObjectBody | None
+    kin: Kinematics,
+    cfg: CellConfig,
+    robot: Sequence[Body],
+    body: ObjectBody | None,
+    radii: np.ndarray,
 ) -> CollisionModel:
     """Geometry model of robot, scanner, station and object with the explicit pair list.
 
@@ -174,6 +178,8 @@ def build_collision(
         cfg: the cell configuration (station sizes, margins, self-collision matrix).
         robot: the robot's bodies (`robot_geometry.robot_bodies`).
         body: the object's collision body, or None for an empty clamp.
+        radii: (6,) motion radii [m] of the robot's bodies (resolution.py), which do not
+            depend on the object: the cell computes them once, not at every clamping.
 
     Returns:
         The geometry model, each object's group, each pair's security margin [m], the
@@ -207,7 +213,6 @@ def build_collision(
                 exact_of[k] = len(margins)
                 gm.addCollisionPair(pin.CollisionPair(i, exact))
                 margins.append(margins[k])
-    radii = np.max(list(motion_radii(kin.model, robot).values()), axis=0)
     return CollisionModel(gm, tuple(groups), tuple(margins), exact_of, radii)
 
 
@@ -236,7 +241,6 @@ class CollisionChecker:
         self._gd = self._geometry_data(cm, lambda k: k not in exact)
         self._gd_robot = self._geometry_data(cm, lambda k: k not in exact and k not in cm.exact_of)
         self._gd_box = self._geometry_data(cm, lambda k: k in cm.exact_of)
-        self._gd_distance = self._geometry_data(cm, lambda k: k not in exact)
         for obj in cm.geom_model.geometryObjects:
             obj.geometry.computeLocalAABB()
         self._broad = _BroadPhase(self._model, self._gm, self._gd)
@@ -296,8 +300,8 @@ class CollisionChecker:
         """The smallest distance [m] between the bodies of any listed pair at q [rad], angle
         [rad], a mesh object counted by its bounding box (so a lower bound near it)."""
         q7 = self._set(q, turntable_rad)
-        k = pin.computeDistances(self._model, self._data, self._gm, self._gd_distance, q7)
-        return float(pin.computeDistance(self._gm, self._gd_distance, k).min_distance)
+        k = pin.computeDistances(self._model, self._data, self._gm, self._gd, q7)
+        return float(pin.computeDistance(self._gm, self._gd, k).min_distance)
 
     def colliding_groups(self, q: np.ndarray, turntable_rad: float) -> list[tuple[str, str]]:
         """The group pairs in collision at q [rad], turntable angle [rad] (for reasons, tests)."""
