@@ -18,11 +18,11 @@ from matplotlib.figure import Figure
 
 from motorgen.export import atomic_write, figure_png
 
-__all__ = ["NOT_REACHED", "plot_scans_needed", "scans_needed"]
+__all__ = ["COLOURS", "NOT_REACHED", "plot_scans_needed", "scans_needed"]
 
 NOT_REACHED = "not reached"
 # Okabe-Ito: told apart under every common colour-vision deficiency
-_COLOURS = ("#0072B2", "#E69F00", "#009E73", "#D55E00", "#56B4E9", "#CC79A7", "#F0E442", "#000000")
+COLOURS = ("#0072B2", "#E69F00", "#009E73", "#D55E00", "#56B4E9", "#CC79A7", "#F0E442", "#000000")
 
 
 def _condition(record: Any) -> str:
@@ -89,7 +89,7 @@ def plot_scans_needed(
                 share,
                 width,
                 label=f"{agent}: {n} episodes, {_reached_text(counts)}",
-                color=_COLOURS[k % len(_COLOURS)],
+                color=COLOURS[k % len(COLOURS)],
             )
         ax.set_xticks(x, [str(b) for b in bins])
         # headroom above 100 % keeps the legend off the bars

@@ -59,6 +59,8 @@ class EpisodeRecord:
 
     Attributes:
         coverage_per_step: coverage after each step [%] (index 0: before any step).
+        camera_object_m_per_scan: where each scan was taken from, the camera's position in the
+            object frame [m] (``agents.decision_spread`` reads how the views follow the part).
     """
 
     agent: str
@@ -79,6 +81,7 @@ class EpisodeRecord:
     unreachable_reasons: list[str] = field(default_factory=list)
     placement: dict[str, Any] = field(default_factory=dict)
     planner_info: dict[str, Any] = field(default_factory=dict)
+    camera_object_m_per_scan: list[list[float]] = field(default_factory=list)
 
 
 def make_planner(name: str) -> Planner:
@@ -143,6 +146,8 @@ def run_episode(env: Any, planner: Planner, seed: int, motor_index: int) -> Epis
         record.reward += reward
         record.coverage_per_step.append(info["coverage"])
         record.turntable_deg_per_step.append(info["turntable_deg"])
+        if info["camera_object_m"] is not None:
+            record.camera_object_m_per_scan.append(info["camera_object_m"])
         if not info["reachable"]:
             record.unreachable_reasons.append(info["reason"])
         done = terminated or truncated

@@ -34,6 +34,7 @@ from agents.baselines import (
     plan_fixed_sequence,
 )
 from agents.cycle_time import CycleTimeModel
+from agents.decision_spread import plot_decision_spread, spread_markdown, spread_table
 from agents.env.motors import split_of
 from agents.env.placement import NOMINAL, PLACEMENTS, Placement, PlacementDistribution
 from agents.evaluate import EpisodeRecord, markdown_table, mean_std, run_episode
@@ -338,7 +339,9 @@ def _condition_record(condition: Condition) -> dict[str, Any]:
 
 
 def write_suite(result: SuiteResult, out: Path, command: str, cycle: CycleTimeModel) -> str:
-    """Write suite.json / suite.md / suite_scans.png into ``out``; returns the Markdown table."""
+    """Write suite.json / suite.md / suite_scans.png into ``out`` (and, with the ``turned``
+    condition, decision_spread.png and its table: do the views follow the part?); returns the
+    Markdown tables."""
     rows = suite_rows(result, cycle)
     table = markdown_table(rows) if rows else "(no condition ran)\n"
     report = {
@@ -350,7 +353,12 @@ def write_suite(result: SuiteResult, out: Path, command: str, cycle: CycleTimeMo
         "episodes": {c: [asdict(r) for r in rs] for c, rs in result.records.items()},
     }
     atomic_write(out / "suite.json", json.dumps(report, indent=1, default=str).encode())
-    atomic_write(out / "suite.md", f"`{command}`\n\n{table}".encode())
+    spread = ""
+    turned = result.records.get("turned")
+    if turned:
+        plot_decision_spread(turned, out / "decision_spread.png")
+        spread = "\n" + spread_markdown(spread_table(turned))
+    atomic_write(out / "suite.md", f"`{command}`\n\n{table}{spread}".encode())
     if result.records:
         plot_suite(result, out / "suite_scans.png")
-    return table
+    return table + spread

@@ -144,7 +144,9 @@ class InspectEnv(gym.Env):
     ``ceiling_pct`` (coverable share of the surface) [%], ``goal_reached``, ``new_coverage`` [%],
     ``scans``, ``steps``, ``reachable``, ``reason``, ``unreachable`` (unreachable picks so far),
     ``q`` (joint configuration after the step), ``turntable_deg``, ``path_length_rad``,
-    ``path_duration_s`` (sums over the episode), ``motor_id``. Everything in it is a function of
+    ``path_duration_s`` (sums over the episode), ``motor_id``, ``camera_object_m`` (where the
+    step's scan was taken from: the camera's position in the object frame [m]; None when the step
+    took no scan). Everything in it is a function of
     the seed and the actions; the wall time of the last step is the attribute ``last_step_time_s``.
 
     ## Rendering
@@ -233,6 +235,7 @@ class InspectEnv(gym.Env):
         )
         psi_prev = self.psi
         moved = self._move_to(view)
+        self.camera_object_m = None
         if moved.ok:
             self._scan(view)
         else:
@@ -308,6 +311,7 @@ class InspectEnv(gym.Env):
         T_object_camera = self.T_object_camera(view)
         noise_rng = self.np_random if self.config.depth_noise else None
         scan = acquire(self.assets.scene, T_object_camera, camera=self.camera, rng=noise_rng)
+        self.camera_object_m = T_object_camera[:3, 3].tolist()
         self._voxels.add(scan.points)
         self.scans += 1
         self.assets.coverage.update(T_object_camera)
@@ -379,6 +383,7 @@ class InspectEnv(gym.Env):
         self.path_length_rad = 0.0
         self.path_duration_s = 0.0
         self.last_step_time_s = 0.0
+        self.camera_object_m: list[float] | None = None
         self._voxels = VoxelGrid(DEFAULT_VOXEL_M)
 
     def _observation(self) -> dict[str, np.ndarray]:
@@ -413,6 +418,7 @@ class InspectEnv(gym.Env):
             "path_duration_s": self.path_duration_s,
             "motor_id": self.motor_id,
             "placement": self.placement.as_info(),
+            "camera_object_m": self.camera_object_m,
         }
 
     # --- pickling: rebuild the native models, carry the episode over ----------------------------
@@ -434,6 +440,7 @@ class InspectEnv(gym.Env):
                     "path_length_rad",
                     "path_duration_s",
                     "last_step_time_s",
+                    "camera_object_m",
                 )
             },
             "voxels": self._voxels,

@@ -173,3 +173,15 @@ def test_relative_turns_observe_the_cloud_in_the_table_aligned_frame(make):
     np.testing.assert_allclose(obs_rel[:, 0], -obs_ab[:, 1], atol=1e-5)
     np.testing.assert_allclose(obs_rel[:, 1], obs_ab[:, 0], atol=1e-5)
     np.testing.assert_allclose(obs_rel[:, 2], obs_ab[:, 2], atol=1e-6)
+
+
+def test_info_says_where_each_scan_was_taken_from(make):
+    env = make()
+    _, info = env.reset(seed=0)
+    assert info["camera_object_m"] is None
+    u = env.unwrapped
+    view = View(90.0, 45.0, 0.6, 0.0)
+    _, _, _, _, info = env.step(u.action_for(view))
+    assert info["reachable"]
+    expected = u.T_object_camera(view)[:3, 3]
+    np.testing.assert_allclose(info["camera_object_m"], expected, atol=1e-9)
