@@ -92,6 +92,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     for name, value in settings.model_dump().items():
         if value is not None:
             os.environ[f"VPP_{name.upper()}"] = str(value)
+    # The workers' numerical libraries get the torch thread count too (an explicit environment
+    # wins): BLAS and OpenMP pools sized to the machine oversubscribe the cores that the workers
+    # already share, and their idle threads spin. The Docker image sets OMP_NUM_THREADS=1 alike.
+    for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(name, str(settings.torch_threads))
     uvicorn.run(
         "vppservice.app:create_app",
         factory=True,
