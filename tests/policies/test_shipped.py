@@ -27,3 +27,33 @@ def test_each_shipped_policy_loads_acts_and_has_a_model_card(path):
     assert np.all(np.abs(action) <= 1.0)
     assert path.with_suffix(".md").is_file(), "model card missing"
     assert path.stat().st_size < 10 * 2**20
+
+
+def _second_view(env, planner, placement):
+    """The view the planner picks after its first scan of motor 0 clamped as ``placement``."""
+    obs, info = env.reset(seed=0, options={"motor_index": 0, "placement": placement})
+    planner.begin_episode(env.unwrapped, 0)
+    first = planner.act(obs, info)
+    obs, _, _, _, info = env.step(first)
+    assert info["reachable"]
+    u = env.unwrapped
+    return first, u.mapper.to_view(planner.act(obs, info), u.ranges)
+
+
+def test_the_default_policy_reads_the_cloud_its_second_view_follows_a_turned_part(motor_dir):
+    """The first decision sees an empty cloud, so it cannot depend on the part; the second
+    sees the first scan, and must change when the part lies turned on the table."""
+    from agents.env import make_env
+    from agents.env.placement import NOMINAL, Placement
+    from agents.policies.load import PolicyPlanner
+
+    planner = PolicyPlanner.load(Path(POLICY_DIR) / f"{DEFAULT_POLICY}.zip")
+    env = make_env(**{**planner.env_kwargs(), "motors": str(motor_dir), "split": "all",
+                      "n_samples": 2000})  # fmt: skip
+    first_n, nominal = _second_view(env, planner, NOMINAL)
+    first_t, turned = _second_view(env, planner, Placement(yaw_deg=90.0))
+    env.close()
+    np.testing.assert_array_equal(first_n, first_t)
+    change = np.abs(np.subtract(nominal[:4], turned[:4]))
+    change[3] = min(change[3] % 360.0, 360.0 - change[3] % 360.0)  # the table turn is an angle
+    assert change[0] > 5.0 or change[1] > 5.0 or change[3] > 10.0, (nominal, turned)
