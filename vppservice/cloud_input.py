@@ -106,10 +106,14 @@ class PartRegion(NamedTuple):
         starter motors are at most 0.27 m long, the default turntable is 0.40 m across)."""
         return cls(radius_m=cell.config.layout.turntable_radius + 0.05)
 
-    def inside(self, points_object: np.ndarray) -> np.ndarray:
-        """(N,) mask of the points inside the region."""
-        x, y, z = points_object[:, 0], points_object[:, 1], points_object[:, 2]
-        return (x * x + y * y <= self.radius_m**2) & (z >= self.z_min_m) & (z <= self.z_max_m)
+    def in_height(self, z: np.ndarray) -> np.ndarray:
+        """Mask of the object-frame heights [m] inside the region (NaN: outside). Asked before
+        x and y are computed: the height band alone drops most of a scanner frame."""
+        return (z >= self.z_min_m) & (z <= self.z_max_m)
+
+    def in_radius(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Mask of the object-frame positions [m] within the region's radius of the axis."""
+        return x * x + y * y <= self.radius_m**2
 
 
 class CloudReport(NamedTuple):
@@ -139,8 +143,8 @@ class NormalisedCloud(NamedTuple):
 
 def _columns(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """x, y, z as contiguous 1-D arrays: every later pass over millions of points reads one
-    contiguous column instead of a 12-byte stride (a full frame's normalisation went from 0.50
-    to 0.12 s this way, bench/service_bench.py)."""
+    contiguous column instead of a 12-byte stride (with the height band first, a full frame's
+    normalisation went from 0.50 to 0.18 s, docs/service.md)."""
     return tuple(np.ascontiguousarray(points[:, i]) for i in range(3))  # type: ignore[return-value]
 
 
@@ -243,11 +247,11 @@ def normalise_cloud(
     # Height first: the band above the plate drops most of a frame (table, floor) before the
     # other two coordinates are computed. NaN rows compare False; `finite` drops Inf ones.
     z = _row(cols, R[2], t[2])
-    band = finite & (z >= region.z_min_m) & (z <= region.z_max_m)
+    band = finite & region.in_height(z)
     cols = tuple(c[band] for c in cols)
     z = z[band]
     x, y = _row(cols, R[0], t[0]), _row(cols, R[1], t[1])
-    inside = x * x + y * y <= region.radius_m**2
+    inside = region.in_radius(x, y)
     n_inside = int(np.count_nonzero(inside))
     if n and n_inside < min(region.min_points, n):
         every = _columns(raw[finite])

@@ -119,6 +119,8 @@ class Cell:
         self._robot = robot_bodies(self._kin, config)
         # per body group, (6,) bounds [m] on any point's distance from each joint axis
         self.motion_radii = motion_radii(self._kin.model, self._robot)
+        # the robot's bound over all its bodies, per joint: the same for every object clamped
+        self._motion_bound = np.max(list(self.motion_radii.values()), axis=0)
         self._walls = JointWalls(config.planner.joint_walls_deg, self.lower, self.upper)
         self._planner = JointPlanner(
             self.lower, self.upper, self._free_at_angle, self._path_free_at_angle, config.planner
@@ -168,8 +170,9 @@ class Cell:
     def set_body(self, body: ObjectBody | None) -> None:
         """Clamp an already built object body (None empties the clamp); jaws follow its width."""
         self.object_body = body
-        radii = np.max(list(self.motion_radii.values()), axis=0)
-        self._collision = build_collision(self._kin, self.config, self._robot, body, radii)
+        self._collision = build_collision(
+            self._kin, self.config, self._robot, body, self._motion_bound
+        )
         self._checker = CollisionChecker(self._kin, self._collision)
 
     def fixture_mesh_object(self) -> trimesh.Trimesh:

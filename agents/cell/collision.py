@@ -1,6 +1,7 @@
 """Collision model of the cell: the robot's bodies (robot_geometry.py), the station's
-primitives and the object, coal through pinocchio's GeometryModel, and the pair list given by
-the self-collision matrix of the cell YAML instead of a broad phase."""
+primitives and the object, coal through pinocchio's GeometryModel, the pair list given by the
+self-collision matrix of the cell YAML, and validity asked through pinocchio's broad phase
+(coal's dynamic AABB tree) over those pairs."""
 
 from __future__ import annotations
 
@@ -108,6 +109,7 @@ def _add(
     placement: pin.SE3,
     geometry: coal.CollisionGeometry,
 ) -> int:
+    geometry.computeLocalAABB()  # the broad phase culls by it (CollisionChecker)
     k = gm.addGeometryObject(
         pin.GeometryObject(f"{group}_{len(groups)}", joint, placement, geometry)
     )
@@ -241,8 +243,6 @@ class CollisionChecker:
         self._gd = self._geometry_data(cm, lambda k: k not in exact)
         self._gd_robot = self._geometry_data(cm, lambda k: k not in exact and k not in cm.exact_of)
         self._gd_box = self._geometry_data(cm, lambda k: k in cm.exact_of)
-        for obj in cm.geom_model.geometryObjects:
-            obj.geometry.computeLocalAABB()
         self._broad = _BroadPhase(self._model, self._gm, self._gd)
         self._broad_robot = _BroadPhase(self._model, self._gm, self._gd_robot)
         self._active = [k for k in range(len(cm.margins)) if k not in exact]
