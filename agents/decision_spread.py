@@ -95,9 +95,10 @@ def plot_decision_spread(records: Sequence[Any], path: str | Path, scans: int = 
     axes = fig.subplots(1, len(agents), squeeze=False)[0]
     for ax, agent in zip(axes, agents, strict=True):
         eps = [r for r in records if r.agent == agent]
+        per_part = [(float(r.placement.get("yaw_deg", 0.0)), azimuths(r)[0]) for r in eps]
         for k, marker in zip(range(scans), "osD^v", strict=False):
-            yaw = [float(r.placement.get("yaw_deg", 0.0)) for r in eps if len(azimuths(r)[0]) > k]
-            az = [azimuths(r)[0][k] for r in eps if len(azimuths(r)[0]) > k]
+            yaw = [y for y, seen in per_part if len(seen) > k]
+            az = [seen[k] for _, seen in per_part if len(seen) > k]
             ax.scatter(yaw, az, s=22, marker=marker, color=COLOURS[k], label=f"scan {k + 1}")
         ax.plot([0, 360], [0, 360], color="0.6", lw=0.8, ls="--", label="turns with the part")
         ax.set(xlim=(0, 360), ylim=(0, 360), xticks=range(0, 361, 90), yticks=range(0, 361, 90),
