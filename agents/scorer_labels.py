@@ -38,6 +38,8 @@ import numpy as np
 from tqdm import tqdm
 
 from agents.cli_checks import HelpFormatter, add_version, check_output_dir
+from agents.env.inspect_env import EnvConfig
+from agents.env.placement import PLACEMENTS
 from agents.policies.candidates import CandidateViews
 from motorgen.export import atomic_write
 from motorgen.ray_cluster import RayUnavailableError, init_ray, ray_requested
@@ -279,7 +281,18 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--motors", type=Path, required=True, help="motorgen folder (training parts)")
     p.add_argument("--out", type=Path, required=True, help="folder of the .npz shards")
     p.add_argument("--split", default="train", choices=["train", "heldout", "all"])
-    p.add_argument("--placement", default="random", help="nominal | random")
+    p.add_argument(
+        "--placement",
+        default="random",
+        choices=sorted(PLACEMENTS),
+        help="how the parts lie in the clamp (agents.env.placement.PLACEMENTS)",
+    )
+    p.add_argument(
+        "--n-points",
+        type=int,
+        default=EnvConfig.n_points,
+        help="observation rows (the scorer's n_points)",
+    )
     p.add_argument("--episodes-per-motor", type=int, default=4)
     p.add_argument("--epsilon", type=float, default=LabelConfig.epsilon)
     p.add_argument("--n-samples", type=int, default=3000, help="coverage samples per part")
@@ -299,7 +312,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error("--episodes-per-motor and --workers must be >= 1, --epsilon in [0, 1]")
     check_output_dir(parser, "--out", args.out)
     env = {"motors": str(args.motors.resolve()), "split": args.split,
-           "placement": args.placement, "n_samples": args.n_samples}  # fmt: skip
+           "placement": args.placement, "n_samples": args.n_samples,
+           "n_points": args.n_points}  # fmt: skip
     config = LabelConfig(env=env, epsilon=args.epsilon)
     try:
         n = label_dataset(config, args.out, args.episodes_per_motor, args.seed,

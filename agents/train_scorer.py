@@ -52,6 +52,10 @@ class LabelSet:
         )
 
 
+class LabelSetError(ValueError):
+    """A label folder that does not make one training set."""
+
+
 def _is_validation(motor_id: str) -> bool:
     return zlib.crc32(motor_id.encode()) % 10 == 0
 
@@ -65,6 +69,12 @@ def load_labels(folder: Path) -> tuple[LabelSet, LabelSet]:
             parts[_is_validation(str(shard["motor_id"][0]))].append(arrays)
     if not parts[False]:
         raise FileNotFoundError(f"{folder}: no training shards (*.npz); run vpp-label first")
+    rows = sorted({p["cloud"].shape[1] for p in parts[False] + parts[True]})
+    if len(rows) > 1:  # shards labelled with different n_points cannot be stacked
+        raise LabelSetError(
+            f"{folder}: shards with clouds of {rows} rows (labelled with different n_points); "
+            "keep one labelling per folder"
+        )
 
     def stack(items: list[dict[str, np.ndarray]]) -> LabelSet:
         keys = ("cloud", "progress", "gain", "reachable", "togo")
@@ -135,6 +145,11 @@ def train_scorer(
     torch.manual_seed(seed)
     torch.set_num_threads(threads)
     train_set, val_set = load_labels(labels)
+    if train_set.cloud.shape[1] != config.n_points:
+        raise LabelSetError(
+            f"{labels}: the labels' clouds have {train_set.cloud.shape[1]} rows, the scorer's "
+            f"n_points is {config.n_points} (vpp-label --n-points)"
+        )
     net = ScorerNet(config)
     optimiser = torch.optim.Adam(net.parameters(), lr=lr)
     rng = np.random.default_rng(seed)
@@ -198,7 +213,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         path = train_scorer(args.labels, args.out, ScorerConfig(score=args.score), args.epochs,
                             args.seed, threads=args.threads)  # fmt: skip
-    except FileNotFoundError as exc:
+    except (FileNotFoundError, LabelSetError) as exc:
         parser.error(str(exc))
     command = " ".join(sys.argv[1:] if argv is None else argv)
     print(f"vpp-train-scorer: wrote {path} ({command})")

@@ -75,7 +75,7 @@ def _plans(cell: Cell, views: np.ndarray, from_home: bool) -> dict[str, float]:
         failed += not plan.ok
         rrt += plan.method == "rrtconnect"
         if plan.ok:
-            clearance.append(plan.min_clearance_m)
+            clearance.append(cell.min_clearance(plan.q, deg))
             q_prev = res.q
     t = np.array(times) * 1e3
     return {"p50_ms": float(np.median(t)), "p95_ms": float(np.percentile(t, 95)),

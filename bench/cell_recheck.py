@@ -59,7 +59,7 @@ def _episodes(rc, geometry: str, motors: str | None, agent: str, n: int) -> None
         part, planned = rc.episode_paths(env, planner, seed=k, motor_index=motor, pose=pose)
         s, h, b = rc.contacts(part, planned)
         samples, hits, bad, paths = samples + s, hits + h, bad + b, paths + len(planned)
-        clearance += [res.min_clearance_m for _, _, res in planned]
+        clearance += [c for _, _, c in planned]
         env.close()
     print(
         f"{geometry:8s} {n} episodes: {hits} of {samples} samples in contact in {bad} of {paths} "

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, field_validator
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, Strict, field_validator
 
 from agents.cell.model import ARM_JOINTS
 from vppservice.cloud_input import COORDINATE_LIMIT_M, UNITS_M
@@ -50,8 +50,10 @@ Finite = Annotated[float, NotBool, Field(allow_inf_nan=False)]
 # The bound in the smallest accepted unit (mm); the metric bound is checked after scaling
 # (vppservice.cloud_input), where the offending point's index is named too.
 POINT_LIMIT_ANY_UNIT = COORDINATE_LIMIT_M / min(UNITS_M.values())
+# Strict: a JSON number only (no boolean, no numeric string), checked by pydantic's core without
+# a Python call per coordinate (a 2048-point body: 18.6 -> 2.8 ms, the lax float with NotBool).
 Coordinate = Annotated[
-    float, NotBool, Field(allow_inf_nan=False, ge=-POINT_LIMIT_ANY_UNIT, le=POINT_LIMIT_ANY_UNIT)
+    float, Strict(), Field(allow_inf_nan=False, ge=-POINT_LIMIT_ANY_UNIT, le=POINT_LIMIT_ANY_UNIT)
 ]
 Point = tuple[Coordinate, Coordinate, Coordinate]
 Joints = Annotated[list[Finite], Field(min_length=6, max_length=6)]

@@ -19,7 +19,7 @@ from agents.cell.joint_ranges import JointWalls
 from agents.cell.model import build_kinematics
 from agents.cell.object_body import ObjectBody
 from agents.cell.planner import JointPlanner
-from agents.cell.resolution import motion_radii
+from agents.cell.resolution import motion_bound, motion_radii
 from agents.cell.robot_geometry import robot_bodies
 from agents.cell.timing import Trajectory, stop_and_go, time_optimal
 from agents.frames import rot_z
@@ -59,10 +59,6 @@ class PlanResult(NamedTuple):
         length_rad: Euclidean joint-space length of the geometric path [rad].
         method: "straight", "rrtconnect", or "" on failure.
         planning_time_s: wall time spent in plan() [s].
-        min_clearance_m: smallest distance between the bodies of any checked pair over the
-            returned samples [m] (`Cell.min_clearance`: every 5th, then around the smallest;
-            the dense check keeps every pair beyond its margin minus `planner.check_slack_m`
-            everywhere); NaN on failure.
         detail: one line saying why it failed ("" when ok).
     """
 
@@ -74,7 +70,6 @@ class PlanResult(NamedTuple):
     length_rad: float
     method: str
     planning_time_s: float
-    min_clearance_m: float
     detail: str
 
 
@@ -119,8 +114,8 @@ class Cell:
         self._robot = robot_bodies(self._kin, config)
         # per body group, (6,) bounds [m] on any point's distance from each joint axis
         self.motion_radii = motion_radii(self._kin.model, self._robot)
-        # the robot's bound over all its bodies, per joint: the same for every object clamped
-        self._motion_bound = np.max(list(self.motion_radii.values()), axis=0)
+        # the dense check's bounds (all bodies, and the wrist's pairs): the same for every object
+        self._motion_bound = motion_bound(self.motion_radii, self._robot)
         self._walls = JointWalls(config.planner.joint_walls_deg, self.lower, self.upper)
         self._planner = JointPlanner(
             self.lower, self.upper, self._free_at_angle, self._path_free_at_angle, config.planner
@@ -173,7 +168,9 @@ class Cell:
         self._collision = build_collision(
             self._kin, self.config, self._robot, body, self._motion_bound
         )
-        self._checker = CollisionChecker(self._kin, self._collision)
+        self._checker = CollisionChecker(
+            self._kin, self._collision, self.config.planner.coarse_margin_m
+        )
 
     def fixture_mesh_object(self) -> trimesh.Trimesh:
         """Turntable top, clamp plate and jaws in the OBJECT frame [m] (they rotate with it)."""
@@ -331,13 +328,13 @@ class Cell:
         self._angle_rad = float(np.deg2rad(turntable_deg))
         if np.array_equal(q_start, q_goal):
             traj = Trajectory(np.zeros(1), q_start[None].copy())
-            return self._success(traj, 0.0, "straight", turntable_deg, t0)
+            return self._success(traj, 0.0, "straight", t0)
         geo = self._planner.plan(q_start, q_goal)
         if not geo.ok:
             return self._failure(geo.reason, "no collision-free path found within the budget", t0)
         traj = self._timed(geo.waypoints)
         length = float(np.linalg.norm(np.diff(geo.waypoints, axis=0), axis=1).sum())
-        return self._success(traj, length, geo.method, turntable_deg, t0)
+        return self._success(traj, length, geo.method, t0)
 
     def _timed(self, waypoints: np.ndarray) -> Trajectory:
         """TOPP-RA along a spline if its samples pass the dense check, else stop-and-go on the
@@ -349,14 +346,12 @@ class Cell:
                 return traj
         return stop_and_go(waypoints, v, a, dt)
 
-    def _success(
-        self, traj: Trajectory, length: float, method: str, turntable_deg: float, t0: float
-    ) -> PlanResult:
-        clearance = self.min_clearance(traj.q, turntable_deg)
+    @staticmethod
+    def _success(traj: Trajectory, length: float, method: str, t0: float) -> PlanResult:
         return PlanResult(True, traj.t, traj.q, "", float(traj.t[-1]), length, method,
-                          time.perf_counter() - t0, clearance, "")  # fmt: skip
+                          time.perf_counter() - t0, "")  # fmt: skip
 
     @staticmethod
     def _failure(reason: str, detail: str, t0: float) -> PlanResult:
         return PlanResult(False, np.empty(0), np.empty((0, 6)), reason, 0.0, 0.0, "",
-                          time.perf_counter() - t0, np.nan, detail)  # fmt: skip
+                          time.perf_counter() - t0, detail)  # fmt: skip

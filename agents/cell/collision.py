@@ -18,7 +18,7 @@ from agents.cell.config import CellConfig
 from agents.cell.errors import CellConfigError
 from agents.cell.model import Kinematics
 from agents.cell.object_body import ObjectBody
-from agents.cell.resolution import densify
+from agents.cell.resolution import MotionBound, densify
 from agents.cell.robot_geometry import ROBOT, Body
 
 STATION = ("table", "turntable", "plate", "jaw", "object")
@@ -31,13 +31,17 @@ class CollisionModel(NamedTuple):
     only when a robot body comes within the margin of the box is the exact mesh (BVH) asked
     (`exact_of[k]`: the exact pair of box pair k). A far-away convex-versus-BVH query costs
     ~100x a convex-versus-box one in coal.
+
+    ``wrist`` lists the pairs of ``bound.wrist_pairs`` (the dense check samples them by their
+    own, smaller bound).
     """
 
     geom_model: pin.GeometryModel
     groups: tuple[str, ...]
     margins: tuple[float, ...]
     exact_of: dict[int, int]
-    radii: np.ndarray
+    bound: MotionBound
+    wrist: frozenset[int]
 
 
 def jaw_boxes(cfg: CellConfig, body: ObjectBody | None) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -171,7 +175,7 @@ def build_collision(
     cfg: CellConfig,
     robot: Sequence[Body],
     body: ObjectBody | None,
-    radii: np.ndarray,
+    bound: MotionBound,
 ) -> CollisionModel:
     """Geometry model of robot, scanner, station and object with the explicit pair list.
 
@@ -180,13 +184,12 @@ def build_collision(
         cfg: the cell configuration (station sizes, margins, self-collision matrix).
         robot: the robot's bodies (`robot_geometry.robot_bodies`).
         body: the object's collision body, or None for an empty clamp.
-        radii: (6,) motion radii [m] of the robot's bodies (resolution.py), which do not
-            depend on the object: the cell computes them once, not at every clamping.
+        bound: the robot's motion bounds (resolution.py), which do not depend on the object:
+            the cell computes them once, not at every clamping.
 
     Returns:
         The geometry model, each object's group, each pair's security margin [m], the
-        exact pair behind each object-box pair, and the (6,) motion radii [m] that bound how
-        far any robot point moves per joint step (resolution.py).
+        exact pair behind each object-box pair, the motion bounds and the wrist's pairs.
     """
     gm = pin.GeometryModel()
     groups: list[str] = []
@@ -215,7 +218,11 @@ def build_collision(
                 exact_of[k] = len(margins)
                 gm.addCollisionPair(pin.CollisionPair(i, exact))
                 margins.append(margins[k])
-    return CollisionModel(gm, tuple(groups), tuple(margins), exact_of, radii)
+    wrist = frozenset(
+        k for (i, j), k in pair_index.items()
+        if frozenset((groups[i], groups[j])) in bound.wrist_pairs
+    )  # fmt: skip
+    return CollisionModel(gm, tuple(groups), tuple(margins), exact_of, bound, wrist)
 
 
 _BroadPhase = pin.BroadPhaseManager_DynamicAABBTreeCollisionManager
@@ -224,16 +231,19 @@ _BroadPhase = pin.BroadPhaseManager_DynamicAABBTreeCollisionManager
 class CollisionChecker:
     """Per-instance data for fast validity and clearance queries on one CollisionModel."""
 
-    def __init__(self, kin: Kinematics, cm: CollisionModel) -> None:
+    def __init__(self, kin: Kinematics, cm: CollisionModel, coarse_margin_m: float) -> None:
         """Create pinocchio and coal data for kin and cm.
 
-        Three GeometryData answer validity without reading pair results in Python (~4 us a
-        pair): every pair, stopping at the first contact (the one pass a free configuration
-        needs); then, only when that pass found one, the pairs without the object's box and,
-        failing them, the box pairs, each box contact settled by its exact mesh. The first two
-        passes go through coal's dynamic AABB tree (pinocchio's broad phase, which grows each
-        box by its pair's margin): it skips the far pairs and halves a free configuration's
-        check (bench/cell_bench.py); tests/cell check it against the pair-by-pair answer.
+        Validity is answered without reading pair results in Python (~4 us a pair): every
+        pair, stopping at the first contact (the one pass a free configuration needs); then,
+        with a mesh object and only when that pass found a contact, the pairs without the
+        object's box and, failing them, the box pairs, each box contact settled by its exact
+        mesh (a cloud's hull has no second stage: its data is not built). The first two passes
+        go through coal's dynamic AABB tree (pinocchio's broad phase, which grows each box by
+        its pair's margin): it skips the far pairs and halves a free configuration's check
+        (bench/cell_bench.py); tests/cell check it against the pair-by-pair answer. Two more
+        answer the dense path check (`path_is_free`): the wrist's pairs alone, and every other
+        pair asked to keep ``coarse_margin_m`` [m] more than its margin.
         """
         self._model = kin.model
         self._data = kin.model.createData()
@@ -241,20 +251,35 @@ class CollisionChecker:
         exact = set(cm.exact_of.values())
         self._exact_of = cm.exact_of
         self._gd = self._geometry_data(cm, lambda k: k not in exact)
-        self._gd_robot = self._geometry_data(cm, lambda k: k not in exact and k not in cm.exact_of)
-        self._gd_box = self._geometry_data(cm, lambda k: k in cm.exact_of)
         self._broad = _BroadPhase(self._model, self._gm, self._gd)
-        self._broad_robot = _BroadPhase(self._model, self._gm, self._gd_robot)
+        if cm.exact_of:
+            self._gd_box = self._geometry_data(cm, lambda k: k in cm.exact_of)
+            self._broad_robot = _BroadPhase(
+                self._model,
+                self._gm,
+                self._geometry_data(cm, lambda k: k not in exact and k not in cm.exact_of),
+            )
+        wrist = cm.wrist
+        self._broad_wrist = _BroadPhase(
+            self._model, self._gm, self._geometry_data(cm, lambda k: k in wrist)
+        )
+        self._coarse_m = coarse_margin_m
+        self._gd_coarse = self._geometry_data(
+            cm, lambda k: k not in exact and k not in wrist, coarse_margin_m
+        )
+        self._broad_coarse = _BroadPhase(self._model, self._gm, self._gd_coarse)
         self._active = [k for k in range(len(cm.margins)) if k not in exact]
-        self._radii = cm.radii
+        self._bound = cm.bound
         self._groups = cm.groups
         self._q = np.zeros(kin.model.nq)
 
     @staticmethod
-    def _geometry_data(cm: CollisionModel, active: Callable[[int], bool]) -> pin.GeometryData:
+    def _geometry_data(
+        cm: CollisionModel, active: Callable[[int], bool], extra_m: float = 0.0
+    ) -> pin.GeometryData:
         gd = pin.GeometryData(cm.geom_model)
         for k, (req, margin) in enumerate(zip(gd.collisionRequests, cm.margins, strict=True)):
-            req.security_margin = margin
+            req.security_margin = margin + extra_m
             if not active(k):
                 gd.deactivateCollisionPair(k)
         return gd
@@ -290,11 +315,41 @@ class CollisionChecker:
         )
 
     def path_is_free(self, q_path: np.ndarray, turntable_rad: float, slack_m: float) -> bool:
-        """Dense check of a joint path (straight joint-space segments between the rows [rad])
-        at samples close enough that no pair can come closer than its margin minus slack_m
-        [m] between two of them (resolution.py)."""
-        dense = densify(q_path, self._radii, 2.0 * slack_m)
-        return not any(self.collides(q, turntable_rad) for q in dense)
+        """Dense check of a joint path (straight joint-space segments between the rows [rad]):
+        True only if no pair comes closer than its margin minus slack_m [m] anywhere on it
+        (resolution.py), in two passes that give that guarantee with fewer configurations.
+
+        The wrist's pairs: at the samples of `densify` at 2 slack_m under their own bound.
+        Every other pair: samples 2 (slack_m + c) apart under the whole arm's bound, each
+        asked to keep every pair beyond its margin plus c (the coarse margin). A piece between
+        two such samples stays beyond margin - slack_m, as each of its points lies within
+        slack_m + c of one of them; only a piece with an end that fails is checked at its fine
+        samples (2 slack_m apart, every pair at its margin, as `collides`). Far from contact,
+        most of a move, that asks (slack_m + c) / slack_m times fewer configurations.
+        """
+        wrist = densify(q_path, self._bound.wrist, 2.0 * slack_m)
+        if any(self._hit(self._broad_wrist, q, turntable_rad) for q in wrist):
+            return False
+        coarse = densify(q_path, self._bound.all, 2.0 * (slack_m + self._coarse_m))
+        clear_before = not self._hit(self._broad_coarse, coarse[0], turntable_rad)
+        if len(coarse) == 1:
+            return clear_before or not self.collides(coarse[0], turntable_rad)
+        for k in range(1, len(coarse)):
+            clear = not self._hit(self._broad_coarse, coarse[k], turntable_rad)
+            if not (clear_before and clear):
+                fine = densify(coarse[k - 1 : k + 1], self._bound.all, 2.0 * slack_m)
+                # the piece's first sample is settled (clear, or the last piece's fine end)
+                # unless it starts the path
+                first = 0 if k == 1 and not clear_before else 1
+                if any(self.collides(q, turntable_rad) for q in fine[first:]):
+                    return False
+            clear_before = clear
+        return True
+
+    def _hit(self, broad: _BroadPhase, q: np.ndarray, turntable_rad: float) -> bool:
+        """True if a pair of ``broad``'s data is within its margin at q [rad], angle [rad]."""
+        q7 = self._set(q, turntable_rad)
+        return pin.computeCollisions(self._model, self._data, broad, q7, True)
 
     def min_distance(self, q: np.ndarray, turntable_rad: float) -> float:
         """The smallest distance [m] between the bodies of any listed pair at q [rad], angle

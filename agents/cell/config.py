@@ -125,6 +125,8 @@ class PlannerConfig:
         check_slack_m: between two checked samples of a path no pair comes closer than its
             margin minus this (agents/cell/resolution.py); below both margins, so the
             geometry never touches.
+        coarse_margin_m: extra margin of the dense check's coarse pass [m] (its samples are
+            2 (check_slack_m + this) apart; agents/cell/collision.py `path_is_free`).
         joint_walls_deg: (joint index, angle [deg]) values at which every configuration
             collides, so a path cannot cross them (their 360 deg equivalents too).
     """
@@ -134,6 +136,7 @@ class PlannerConfig:
     shortcut: bool
     attempts: int
     check_slack_m: float
+    coarse_margin_m: float
     sample_dt_s: float
     joint_walls_deg: tuple[tuple[int, float], ...]
 
@@ -329,6 +332,7 @@ def load_config(path: str | Path = DEFAULT_YAML) -> CellConfig:
             shortcut=bool(_get(planner, "shortcut", "planner")),
             attempts=int(_positive(planner, "attempts", "planner")),
             check_slack_m=_positive(planner, "check_slack_m", "planner"),
+            coarse_margin_m=_non_negative(planner, "coarse_margin_m", "planner"),
             sample_dt_s=_positive(planner, "sample_dt_s", "planner"),
             joint_walls_deg=_joint_walls(planner),
         ),

@@ -14,11 +14,18 @@ configuration between two checked samples lies within half a sub-step of one of 
 D <= 2 slack (`densify` with d_max = 2 slack) no pair comes closer than its margin m minus
 slack anywhere along the path if every checked sample keeps it beyond m; with slack < m the
 enclosing geometry never touches.
+
+The wrist's own pairs (forearm, wrist links, scanner: ``MotionBound.wrist_pairs``) stay a few
+centimetres apart in every configuration, but move relative to each other only through the
+wrist joints, whose radii are a fraction of the shoulder's: `MotionBound.wrist` bounds that
+relative motion, so they need far fewer samples than the pairs the whole arm moves.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from itertools import combinations
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -58,6 +65,43 @@ def motion_radii(
             bound = float(np.hypot(*t[J + 1][:2])) + chain + reach
             radii[J - 1] = max(radii[J - 1], bound)
     return out
+
+
+class MotionBound(NamedTuple):
+    """Per-joint bounds R [m] of the dense check (the module docstring).
+
+    Attributes:
+        all: (6,) the largest R_J over the robot's bodies: bounds how fast any pair closes in.
+        wrist_pairs: robot group pairs whose bodies both ride on the forearm or further out.
+        wrist: (6,) bound on their relative motion: R_J of the further body over the joints
+            between the two (zero for the shoulder and elbow joints).
+    """
+
+    all: np.ndarray
+    wrist_pairs: frozenset[frozenset[str]]
+    wrist: np.ndarray
+
+
+def motion_bound(
+    radii: dict[str, np.ndarray], bodies: Sequence[Body], forearm_joint: int = 3
+) -> MotionBound:
+    """The dense check's bounds from `motion_radii`.
+
+    Args:
+        radii: group -> (6,) R_J of its bodies (`motion_radii`).
+        bodies: the robot's bodies (their groups and joints).
+        forearm_joint: pinocchio index of the first joint whose bodies count as the wrist's.
+    """
+    joint = {b.group: b.joint for b in bodies}
+    wrist, pairs = np.zeros(6), set()
+    for a, b in combinations(sorted(joint, key=joint.__getitem__), 2):
+        if a == b or joint[a] < forearm_joint:
+            continue
+        pairs.add(frozenset((a, b)))
+        relative = radii[b].copy()
+        relative[: joint[a]] = 0.0  # joints up to a's move both bodies alike
+        wrist = np.maximum(wrist, relative)
+    return MotionBound(np.max(list(radii.values()), axis=0), frozenset(pairs), wrist)
 
 
 def densify(q_path: np.ndarray, radii: np.ndarray, d_max: float) -> np.ndarray:

@@ -87,6 +87,9 @@ planner:
   # (conservative advancement with the motion bound of agents/cell/resolution.py); below both
   # margins, so the enclosing geometry cannot touch between checks (docs/cell.md).
   check_slack_m: 0.008
+  # Its coarse pass: samples 2 (slack + this) apart keep every pair but the wrist's beyond its
+  # margin plus this; a piece next to one that does not is checked at the fine spacing.
+  coarse_margin_m: 0.040
   sample_dt_s: 0.02                      # output sampling of the timed trajectory
   # Joint values at which every configuration collides (a path cannot cross them): shoulder lift
   # 90 deg (and -270) points the upper arm straight down into the table for every pan angle;

@@ -177,7 +177,8 @@ def episode_paths(env, planner, seed: int, motor_index: int, pose: str):
     """Play one evaluation episode with the part in `pose`; every planned path it follows.
 
     Returns:
-        (part mesh as clamped, [(q_path (N, 6) [rad], table angle [deg], PlanResult)]).
+        (part mesh as clamped, [(q_path (N, 6) [rad], table angle [deg], the path's clearance
+        measured by the cell when it was planned [m])]).
     """
     from agents.evaluate import run_episode
 
@@ -190,7 +191,7 @@ def episode_paths(env, planner, seed: int, motor_index: int, pose: str):
     def spy(q_start, q_goal, turntable_deg):
         res = real_plan(q_start, q_goal, turntable_deg)
         if res.ok:
-            plans.append((res.q, float(turntable_deg), res))
+            plans.append((res.q, float(turntable_deg), cell.min_clearance(res.q, turntable_deg)))
         return res
 
     cell.plan = spy

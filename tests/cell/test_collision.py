@@ -113,25 +113,7 @@ def test_set_object_rejects_bad_input(kwargs, match):
         Cell.default().set_object(**kwargs)
 
 
-def _pairwise_collides(cell: Cell, q: np.ndarray, angle_rad: float) -> bool:
-    """The reference answer: every listed pair asked on its own (no broad phase), the object
-    by its exact mesh, each pair at its own margin."""
-    import pinocchio as pin
-
-    cm = cell._collision
-    gd = pin.GeometryData(cm.geom_model)
-    boxes = set(cm.exact_of)
-    for k, req in enumerate(gd.collisionRequests):
-        req.security_margin = cm.margins[k]
-    q7 = np.append(q, angle_rad)
-    model = cell._kin.model
-    pin.updateGeometryPlacements(model, model.createData(), cm.geom_model, gd, q7)
-    return any(
-        pin.computeCollision(cm.geom_model, gd, k) for k in range(len(cm.margins)) if k not in boxes
-    )
-
-
-def test_the_broad_phase_check_agrees_with_asking_every_pair(motor_cell):
+def test_the_broad_phase_check_agrees_with_asking_every_pair(motor_cell, pairwise_collides):
     """Near-contact configurations (reachable views, joints nudged) and random ones: the
     checker's two-stage broad-phase answer equals asking each pair at its margin."""
     rng = np.random.default_rng(3)
@@ -147,6 +129,6 @@ def test_the_broad_phase_check_agrees_with_asking_every_pair(motor_cell):
         q = free[i % len(free)] + rng.normal(0.0, 0.25, 6) if i < 450 else rng.uniform(-3, 3, 6)
         angle = float(rng.uniform(0.0, 2 * np.pi))
         got = checker.collides(q, angle)
-        assert got == _pairwise_collides(motor_cell, q, angle), (q, angle)
+        assert got == pairwise_collides(motor_cell, q, angle), (q, angle)
         answers.append(got)
     assert 0.1 < np.mean(answers) < 0.9  # both answers occur

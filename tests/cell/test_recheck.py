@@ -38,7 +38,7 @@ def test_every_path_of_evaluation_episodes_is_contact_free_against_the_meshes(mo
             )
             n, hits, bad = recheck.contacts(part, planned)
             assert hits == 0, (pose, motor, bad)
-            assert all(res.min_clearance_m > 0.0 for _, _, res in planned)
+            assert all(clearance > 0.0 for _, _, clearance in planned)
             total, paths = total + n, paths + len(planned)
         env.close()
     assert paths >= 12 and total > 1000

@@ -68,3 +68,23 @@ def test_vpp_train_scorer_exits_2_on_a_missing_label_folder(tmp_path, capsys):
         main(["--labels", str(tmp_path / "none"), "--out", str(tmp_path / "run")])
     assert exc.value.code == 2
     assert "--labels" in capsys.readouterr().err
+
+
+def test_labels_of_two_cloud_sizes_or_of_another_n_points_are_refused(label_dir, tmp_path):
+    """Shards labelled with another --n-points cannot be stacked into one set (found with
+    real data: 512- and 256-row shards in one folder), nor train a scorer of other rows."""
+    import shutil
+
+    from agents import train_scorer
+
+    with pytest.raises(train_scorer.LabelSetError, match="64 rows, the scorer's n_points is 256"):
+        train_scorer.train_scorer(label_dir, tmp_path / "run", ScorerConfig(), epochs=1)
+    mixed = tmp_path / "mixed"
+    shutil.copytree(label_dir, mixed)
+    first = sorted(mixed.glob("*.npz"))[0]
+    with np.load(first) as shard:
+        arrays = dict(shard)
+    arrays["cloud"] = np.concatenate([arrays["cloud"]] * 2, axis=1)
+    np.savez(first, **arrays)
+    with pytest.raises(train_scorer.LabelSetError, match=r"\[64, 128\] rows"):
+        load_labels(mixed)
