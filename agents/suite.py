@@ -173,6 +173,10 @@ def _make_planner(name: str, job: _Job) -> Planner:
     }  # fmt: skip
     if name in simple:
         return simple[name]()
+    if name.lower().endswith(".pt"):
+        from agents.policies.scorer import ScorerPlanner
+
+        return ScorerPlanner.load(name)
     from agents.policies import PolicyPlanner
 
     return PolicyPlanner.load(name)
@@ -218,7 +222,7 @@ def run_suite(
     the same parts in the same clamping. The results do not depend on ``jobs``.
 
     Args:
-        agents: baseline names (``BASELINES``) and policy ``.zip`` paths.
+        agents: baseline names (``BASELINES``), policy ``.zip`` and scorer ``.pt`` paths.
         conditions: names of ``CONDITIONS``.
         parts: held-out parts per condition.
         seed: reset seed of the first episode.
@@ -231,10 +235,12 @@ def run_suite(
     unknown = [c for c in conditions if c not in CONDITIONS]
     if unknown:
         raise SuiteError(f"unknown condition(s) {unknown}: use {list(CONDITIONS)}")
-    is_policy = [a.endswith(".zip") and Path(a).is_file() for a in agents]
-    bad = [a for a, p in zip(agents, is_policy, strict=True) if a not in BASELINES and not p]
+    is_file = [a.lower().endswith((".zip", ".pt")) and Path(a).is_file() for a in agents]
+    bad = [a for a, f in zip(agents, is_file, strict=True) if a not in BASELINES and not f]
     if bad:
-        raise SuiteError(f"agent(s) {bad}: not one of {BASELINES} nor an existing policy .zip")
+        raise SuiteError(
+            f"agent(s) {bad}: not one of {BASELINES}, an existing policy .zip nor a scorer .pt"
+        )
     if parts < 1 or jobs < 1:
         raise SuiteError(f"parts per condition ({parts}) and jobs ({jobs}) must be >= 1")
     result = SuiteResult()

@@ -297,6 +297,26 @@ def _percentile(values: list[float], q: float) -> float:
     return float(np.percentile(values, q)) if values else float("nan")
 
 
+def _in_process_ms(payloads: list[bytes]) -> float:
+    """Median time of the load's decisions in this process, one torch thread [ms]: the
+    machine's speed in this run (this VM's drifts 2-3x within an hour), beside the latencies."""
+    import torch
+
+    from vppservice.runtime import Runtime
+    from vppservice.settings import ServiceSettings
+
+    torch.set_num_threads(1)
+    runtime = Runtime(ServiceSettings())
+    times = []
+    for body in payloads * 3:
+        r = json.loads(body)
+        t0 = time.perf_counter()
+        runtime.decide(np.asarray(r["points"], dtype=np.float64), "object",
+                       np.asarray(r["joints"]), r["turntable_deg"], r["scans_done"], None, None)
+        times.append(1e3 * (time.perf_counter() - t0))  # fmt: skip
+    return statistics.median(times[len(payloads) :])  # the first round warms up
+
+
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--clients", type=int, default=8)
@@ -307,6 +327,7 @@ def main() -> int:
     if args.short:
         args.seconds, args.examples = 10.0, 10
     payloads = _payloads(2048)
+    decide_ms = _in_process_ms(payloads)
     log = Path(tempfile.mkdtemp()) / "service.log"
     t0 = time.monotonic()
     # The 16 MiB body limit of a deployment without full scanner frames (docs/service.md,
@@ -353,6 +374,7 @@ def main() -> int:
         rss_end = [_rss_mb(p) for p in _worker_pids(service.pid)]
 
     rows = [
+        ("in-process decision of the load's requests, median [ms]", f"{decide_ms:.1f}"),
         ("start-up: both workers serving [s]", f"{start_s:.1f}"),
         ("start-up: workers killed while loading", str(killed_at_start)),
         ("RSS per worker after start [MB]", " / ".join(f"{r:.0f}" for r in rss_start)),

@@ -86,7 +86,10 @@ class RequestContext:
             nonlocal status, started
             if message["type"] == "http.response.start":
                 status, started = message["status"], True
-                MutableHeaders(scope=message).append("X-Request-ID", request_id)
+                headers = MutableHeaders(scope=message)
+                headers.append("X-Request-ID", request_id)
+                if state.get("reconnect"):
+                    headers.append("Connection", "close")
             await send(message)
 
         try:

@@ -1,3 +1,5 @@
+import json
+
 import numpy as np
 import pytest
 import torch
@@ -88,3 +90,17 @@ def test_labels_of_two_cloud_sizes_or_of_another_n_points_are_refused(label_dir,
     np.savez(first, **arrays)
     with pytest.raises(train_scorer.LabelSetError, match=r"\[64, 128\] rows"):
         load_labels(mixed)
+
+
+def test_the_returns_suite_takes_a_scorer_file_as_an_agent(label_dir, tmp_path, monkeypatch):
+    from agents import train_scorer
+    from agents.evaluate import main as vpp_eval
+
+    monkeypatch.setenv("MOTORVPP_CACHE", str(tmp_path / "cache"))
+    path = train_scorer.train_scorer(label_dir, tmp_path / "run", TINY, epochs=1, threads=1)
+    out = tmp_path / "suite"
+    argv = ["--suite", "returns", "--conditions", "nominal", "--agent", str(path),
+            "--episodes", "1", "--out", str(out)]  # fmt: skip
+    assert vpp_eval(argv) == 0
+    report = json.loads((out / "suite.json").read_text())
+    assert [r["agent"] for r in report["summary"]] == ["scorer", "scorer"]

@@ -199,3 +199,20 @@ def test_a_burst_beyond_cells_and_queue_gets_503_with_retry_after(request_json):
     assert set(codes) == {200, 503} and codes[0] == 200, codes
     refused = next(a for a in answers if a.status_code == 503)
     assert refused.headers["Retry-After"] == "2" and "retry later" in refused.json()["detail"]
+
+
+def test_an_answer_given_while_requests_wait_for_a_cell_asks_the_client_to_reconnect(
+    client, request_json
+):
+    """Keep-alive clients stay with one worker (eight of them split 7 : 1 leave a core idle):
+    while this process has more decisions in hand than cells, the answer says Connection:
+    close, so the next request goes to whichever worker accepts it first."""
+    runtime = client.app.state.loader.get()
+    idle = client.post("/next-view", json=request_json)
+    assert idle.status_code == 200 and "connection" not in idle.headers
+    runtime.admission.active += runtime.cells.size  # as if that many were deciding already
+    try:
+        busy = client.post("/next-view", json=request_json)
+    finally:
+        runtime.admission.active -= runtime.cells.size
+    assert busy.status_code == 200 and busy.headers["connection"] == "close"

@@ -7,8 +7,13 @@ A JSON body takes no query parameters (one given is a 422: it would be silently 
 
 The body is read only after the request was admitted (``Runtime.admission``: an overloaded
 process refuses at once with 503 and ``Retry-After`` instead of queueing without bound) and is
-parsed on a worker thread, never on the event loop. The sessions' scans (``routes.sessions``)
-go through the same steps (``admitted_station``, ``record_decision``).
+parsed on a worker thread, never on the event loop. An answer given while other requests of
+this process wait for a cell closes its connection (``Connection: close``): a client that keeps
+its connection alive stays with one worker, and eight such clients split 7 : 1 over two workers
+leave one core idle (measured: 22 answers/s with keep-alive, 40 with this rule, same machine, same
+hour); reconnecting lets whichever worker accepts first, the less busy one, take the next. The
+sessions' scans (``routes.sessions``) go through the same steps (``admitted_station``,
+``record_decision``).
 """
 
 from __future__ import annotations
@@ -170,6 +175,9 @@ async def admitted_station(
         t2 = time.perf_counter()
         request.state.decision = {"points": len(points), "parse_ms": round(1e3 * (t2 - t1), 2)}
         yield ParsedRequest(fields, points, where, 1e3 * (t1 - t0), 1e3 * (t2 - t1))
+        # Requests wait for a cell here: the answer asks the client to reconnect
+        # (``RequestContext``), so its next request goes to whichever worker accepts first.
+        request.state.reconnect = runtime.admission.active > runtime.cells.size
 
 
 def record_decision(request: Request, decision: Decision, timings_ms: Mapping[str, float]) -> None:
