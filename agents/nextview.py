@@ -345,16 +345,16 @@ class _Clock:
         return {**self.ms, "total": 1e3 * (time.perf_counter() - self._t0)}
 
 
-def _candidates(action: np.ndarray, fallback: FallbackConfig) -> list[np.ndarray]:
-    """The policy's action, then seeded neighbours ordered by distance to it."""
+def _candidates(action: np.ndarray, fallback: FallbackConfig) -> Iterator[np.ndarray]:
+    """The policy's action, then seeded neighbours ordered by distance to it (drawn only when
+    the search gets that far: most decisions take the action itself)."""
+    yield action
     rng = np.random.default_rng(fallback.seed)
-    out = [action]
     for radius in fallback.radii:
         noise = rng.normal(0.0, radius, (fallback.per_radius, len(action)))
         ring = np.clip(action + noise, -1.0, 1.0).astype(np.float32)
         order = np.argsort(np.linalg.norm(ring - action, axis=1))
-        out.extend(ring[order])
-    return out
+        yield from ring[order]
 
 
 def _reach(
@@ -443,7 +443,7 @@ def decide(
     # one action (then seeded neighbours are searched), or a ranking of actions, best first
     ranking = np.clip(proposal.reshape(-1, mapper.dim), -1.0, 1.0)
     action = ranking[0]
-    candidates = list(ranking) if len(ranking) > 1 else _candidates(action, fallback)
+    candidates = iter(ranking) if len(ranking) > 1 else _candidates(action, fallback)
     with clock("body"):
         cell.set_object(points=body_points(points))
 

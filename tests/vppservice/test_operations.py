@@ -205,14 +205,19 @@ def test_an_answer_given_while_requests_wait_for_a_cell_asks_the_client_to_recon
     client, request_json
 ):
     """Keep-alive clients stay with one worker (eight of them split 7 : 1 leave a core idle):
-    while this process has more decisions in hand than cells, the answer says Connection:
-    close, so the next request goes to whichever worker accepts it first."""
+    while more requests wait for a cell in this process than it has cells, the answer says
+    Connection: close, so the next request can go to another worker; as many waiting as cells
+    (the even share of 8 clients on 2 workers x 2 cells) keeps the connection."""
     runtime = client.app.state.loader.get()
-    idle = client.post("/next-view", json=request_json)
-    assert idle.status_code == 200 and "connection" not in idle.headers
-    runtime.admission.active += runtime.cells.size  # as if that many were deciding already
-    try:
-        busy = client.post("/next-view", json=request_json)
-    finally:
-        runtime.admission.active -= runtime.cells.size
-    assert busy.status_code == 200 and busy.headers["connection"] == "close"
+    cells = runtime.cells.size
+    answers = {}
+    for others in (0, 2 * cells - 1, 2 * cells):  # requests already deciding or waiting
+        runtime.admission.active += others
+        try:
+            answers[others] = client.post("/next-view", json=request_json)
+        finally:
+            runtime.admission.active -= others
+    assert all(r.status_code == 200 for r in answers.values())
+    assert "connection" not in answers[0].headers
+    assert "connection" not in answers[2 * cells - 1].headers
+    assert answers[2 * cells].headers["connection"] == "close"

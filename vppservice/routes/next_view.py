@@ -7,11 +7,12 @@ A JSON body takes no query parameters (one given is a 422: it would be silently 
 
 The body is read only after the request was admitted (``Runtime.admission``: an overloaded
 process refuses at once with 503 and ``Retry-After`` instead of queueing without bound) and is
-parsed on a worker thread, never on the event loop. An answer given while other requests of
-this process wait for a cell closes its connection (``Connection: close``): a client that keeps
-its connection alive stays with one worker, and eight such clients split 7 : 1 over two workers
-leave one core idle (measured: 22 answers/s with keep-alive, 40 with this rule, same machine, same
-hour); reconnecting lets whichever worker accepts first, the less busy one, take the next. The
+parsed on a worker thread, never on the event loop. An answer given while more requests of this
+process wait for a cell than it has cells closes its connection (``Connection: close``): a client
+that keeps its connection alive stays with one worker, and eight such clients split 7 : 1 over
+two workers leave one core idle; reconnecting lets another worker take the next request. Closing
+at any wait instead spreads every request at random and lengthens the tail (docs/service.md,
+"Keep-alive and two workers"). The
 sessions' scans (``routes.sessions``) go through the same steps (``admitted_station``,
 ``record_decision``).
 """
@@ -175,9 +176,10 @@ async def admitted_station(
         t2 = time.perf_counter()
         request.state.decision = {"points": len(points), "parse_ms": round(1e3 * (t2 - t1), 2)}
         yield ParsedRequest(fields, points, where, 1e3 * (t1 - t0), 1e3 * (t2 - t1))
-        # Requests wait for a cell here: the answer asks the client to reconnect
-        # (``RequestContext``), so its next request goes to whichever worker accepts first.
-        request.state.reconnect = runtime.admission.active > runtime.cells.size
+        # More requests wait for a cell here than it has cells: the answer asks the client to
+        # reconnect (``RequestContext``), so its next request goes to whichever worker accepts.
+        waiting = runtime.admission.active - runtime.cells.size
+        request.state.reconnect = waiting > runtime.cells.size
 
 
 def record_decision(request: Request, decision: Decision, timings_ms: Mapping[str, float]) -> None:
