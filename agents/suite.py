@@ -13,6 +13,7 @@ plays their held-out split (by seed), which no shipped policy was trained on.
 from __future__ import annotations
 
 import json
+import multiprocessing
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
@@ -255,7 +256,10 @@ def run_suite(
     if jobs == 1 or len(todo) == 1:
         outcomes = [_run_condition(job) for job in todo]
     else:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
+        # forkserver, not fork: a child forked after this process ran torch (a scorer is loaded
+        # here to check it) hung in torch's load_state_dict (its thread pool's locks copied held)
+        context = multiprocessing.get_context("forkserver")
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
             outcomes = list(pool.map(_run_condition, todo))
     for job, outcome in zip(todo, outcomes, strict=True):
         result.records[job.condition] = outcome

@@ -93,14 +93,18 @@ def test_labels_of_two_cloud_sizes_or_of_another_n_points_are_refused(label_dir,
 
 
 def test_the_returns_suite_takes_a_scorer_file_as_an_agent(label_dir, tmp_path, monkeypatch):
+    """Also with two conditions at once, in worker processes. (`vpp-eval --suite ... --jobs 2`
+    with a scorer hung once in torch's load_state_dict in a forked worker, the parent having run
+    torch on two threads; workers now start by forkserver. This test does not reproduce that
+    hang: here torch runs on one thread and fork passes too.)"""
     from agents import train_scorer
     from agents.evaluate import main as vpp_eval
 
     monkeypatch.setenv("MOTORVPP_CACHE", str(tmp_path / "cache"))
     path = train_scorer.train_scorer(label_dir, tmp_path / "run", TINY, epochs=1, threads=1)
     out = tmp_path / "suite"
-    argv = ["--suite", "returns", "--conditions", "nominal", "--agent", str(path),
-            "--episodes", "1", "--out", str(out)]  # fmt: skip
+    argv = ["--suite", "returns", "--conditions", "nominal,turned", "--jobs", "2",
+            "--agent", str(path), "--episodes", "1", "--out", str(out)]  # fmt: skip
     assert vpp_eval(argv) == 0
     report = json.loads((out / "suite.json").read_text())
-    assert [r["agent"] for r in report["summary"]] == ["scorer", "scorer"]
+    assert [r["agent"] for r in report["summary"]] == ["scorer"] * 3
