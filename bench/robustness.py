@@ -312,8 +312,9 @@ def _in_process_ms(payloads: list[bytes]) -> float:
         r = json.loads(body)
         t0 = time.perf_counter()
         runtime.decide(np.asarray(r["points"], dtype=np.float64), "object",
-                       np.asarray(r["joints"]), r["turntable_deg"], r["scans_done"], None, None)
-        times.append(1e3 * (time.perf_counter() - t0))  # fmt: skip
+                       np.asarray(r["joints"]), r["turntable_deg"], r["scans_done"], None,
+                       None)  # fmt: skip
+        times.append(1e3 * (time.perf_counter() - t0))
     return statistics.median(times[len(payloads) :])  # the first round warms up
 
 

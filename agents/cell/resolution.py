@@ -95,7 +95,7 @@ def motion_bound(
     joint = {b.group: b.joint for b in bodies}
     wrist, pairs = np.zeros(6), set()
     for a, b in combinations(sorted(joint, key=joint.__getitem__), 2):
-        if a == b or joint[a] < forearm_joint:
+        if joint[a] < forearm_joint:
             continue
         pairs.add(frozenset((a, b)))
         relative = radii[b].copy()

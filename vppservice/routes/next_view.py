@@ -12,9 +12,8 @@ process wait for a cell than it has cells closes its connection (``Connection: c
 that keeps its connection alive stays with one worker, and eight such clients split 7 : 1 over
 two workers leave one core idle; reconnecting lets another worker take the next request. Closing
 at any wait instead spreads every request at random and lengthens the tail (docs/service.md,
-"Keep-alive and two workers"). The
-sessions' scans (``routes.sessions``) go through the same steps (``admitted_station``,
-``record_decision``).
+"Keep-alive and two workers"). The sessions' scans (``routes.sessions``) go through the same
+steps (``admitted_station``, ``record_decision``).
 """
 
 from __future__ import annotations
