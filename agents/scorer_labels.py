@@ -15,7 +15,10 @@ any motorgen condition) and records, at every state:
 
 States come from the oracle's own greedy choice, with probability ``epsilon`` a random reachable
 candidate instead, so the data also holds states off the greedy path (a learned planner will
-visit them). Every episode is seeded by (motor, seed): the same call gives the same arrays.
+visit them). With ``planner`` (a trained scorer's ``.pt``) the episodes follow that scorer's best
+reachable pick instead (one DAgger round: the states a learned planner visits itself, labelled
+by the oracle, which an oracle-driven data set under-represents). Every episode is seeded by
+(motor, seed): the same call gives the same arrays.
 
 ``vpp-label --motors DIR --out labels/ --episodes-per-motor 4`` writes one ``.npz`` shard per
 motor and seed, resumable (existing shards are kept); ``--ray`` labels on a Ray cluster as tasks
@@ -56,12 +59,15 @@ class LabelConfig:
         epsilon: share of steps that take a random reachable candidate instead of the greedy one.
         togo_top: candidates per state whose greedy completion is counted (by highest gain).
         candidates: the candidate grid.
+        planner: a scorer's ``.pt`` whose best reachable pick drives the episodes (DAgger), or
+            None for the oracle's greedy pick.
     """
 
     env: dict[str, Any] = field(default_factory=dict)
     epsilon: float = 0.3
     togo_top: int = 16
     candidates: CandidateViews = field(default_factory=CandidateViews)
+    planner: str | None = None
 
 
 def greedy_views_to_goal(
@@ -132,8 +138,10 @@ class _Oracle:
 
 
 def _play(env: Any, oracle: _Oracle, obs: dict[str, np.ndarray], rng: np.random.Generator,
-          config: LabelConfig, rows: dict[str, list[Any]], episode: int) -> None:  # fmt: skip
-    """One episode from ``obs`` (just after a reset), its states appended to ``rows``."""
+          config: LabelConfig, rows: dict[str, list[Any]], episode: int,
+          scorer: Any = None) -> None:  # fmt: skip
+    """One episode from ``obs`` (just after a reset), its states appended to ``rows``; ``scorer``
+    (a ``ScorerNet``) picks instead of the oracle when given."""
     n_counted = int(np.count_nonzero(oracle.counted))
     goal = env.config.goal_pct / 100.0 * n_counted
     done = False
@@ -157,15 +165,27 @@ def _play(env: Any, oracle: _Oracle, obs: dict[str, np.ndarray], rng: np.random.
         if not reachable.any():
             break
         options = np.flatnonzero(reachable)
-        pick = int(rng.choice(options)) if rng.random() < config.epsilon else int(ranked[0])
+        if rng.random() < config.epsilon:
+            pick = int(rng.choice(options))
+        elif scorer is None:
+            pick = int(ranked[0])
+        else:
+            scores = scorer.scores(obs)
+            pick = int(options[np.argmax(scores[options])])
         obs, _, terminated, truncated, _ = env.step(env.action_for(views[pick]))
         done = terminated or truncated
 
 
 def label_episode(
-    env: Any, motor_index: int, seed: int, config: LabelConfig, repeats: int = 3
+    env: Any,
+    motor_index: int,
+    seed: int,
+    config: LabelConfig,
+    repeats: int = 3,
+    scorer: Any = None,
 ) -> dict[str, np.ndarray]:
-    """``repeats`` labelled episodes of one part in one clamping (drawn from ``seed``).
+    """``repeats`` labelled episodes of one part in one clamping (drawn from ``seed``), played
+    by ``scorer`` (a ``ScorerNet``) when given, else by the oracle.
 
     The clamping's coverage ceiling and the candidates' visibility cost seconds and do not depend
     on the path, so the episodes after the first (other random picks) come almost free.
@@ -184,7 +204,7 @@ def label_episode(
             options = {"motor_index": motor_index, "placement": placement}
             obs, info = env.reset(seed=seed + repeat, options=options)
         rng = np.random.default_rng([seed, motor_index, repeat])
-        _play(env, oracle, obs, rng, config, rows, repeat)
+        _play(env, oracle, obs, rng, config, rows, repeat, scorer)
     arrays = {k: np.stack(v) for k, v in rows.items()}
     arrays["placement"] = np.array([str(placement.as_info())])
     arrays["motor_id"] = np.array([info["motor_id"]])
@@ -196,6 +216,7 @@ def shard_name(motor_id: str, seed: int) -> str:
 
 
 _ENVS: dict[str, Any] = {}
+_SCORERS: dict[str, Any] = {}
 
 
 def _label_task(config: LabelConfig, motor_index: int, seed: int) -> tuple[str, bytes]:
@@ -209,7 +230,14 @@ def _label_task(config: LabelConfig, motor_index: int, seed: int) -> tuple[str, 
         torch.set_num_threads(1)
         _ENVS[key] = make_env(**{**config.env, "plan_paths": False}).unwrapped
     env = _ENVS[key]
-    arrays = label_episode(env, motor_index, seed, config)
+    scorer = None
+    if config.planner is not None:
+        from agents.policies.scorer import load_scorer
+
+        if config.planner not in _SCORERS:
+            _SCORERS[config.planner] = load_scorer(config.planner)[0]
+        scorer = _SCORERS[config.planner]
+    arrays = label_episode(env, motor_index, seed, config, scorer=scorer)
     buffer = io.BytesIO()
     np.savez_compressed(buffer, **arrays)
     return shard_name(str(arrays["motor_id"][0]), seed), buffer.getvalue()
@@ -297,9 +325,28 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--epsilon", type=float, default=LabelConfig.epsilon)
     p.add_argument("--n-samples", type=int, default=3000, help="coverage samples per part")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--planner",
+        type=Path,
+        help="a scorer .pt whose picks drive the episodes (a DAgger round); default the oracle",
+    )
     p.add_argument("--workers", type=int, default=1, help="local processes")
     p.add_argument("--ray", action="store_true", help="label on Ray (RAY_ADDRESS or local)")
     return p
+
+
+def _check_planner(parser: argparse.ArgumentParser, path: Path, n_points: int) -> None:
+    """Exit 2 with one line unless ``path`` is a scorer for clouds of ``n_points`` rows."""
+    record = path.with_suffix(".json")
+    if path.suffix != ".pt" or not path.is_file() or not record.is_file():
+        parser.error(f"--planner {path}: not a scorer (a .pt beside its .json)")
+    try:
+        size = json.loads(record.read_text())["config"]["n_points"]
+    except (ValueError, KeyError, TypeError) as exc:
+        parser.error(f"--planner {path}: unreadable record {record.name} ({exc})")
+    if size != n_points:
+        parser.error(f"--planner {path}: the scorer reads {size}-point clouds, --n-points is "
+                     f"{n_points}")  # fmt: skip
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -311,10 +358,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.episodes_per_motor < 1 or args.workers < 1 or not 0.0 <= args.epsilon <= 1.0:
         parser.error("--episodes-per-motor and --workers must be >= 1, --epsilon in [0, 1]")
     check_output_dir(parser, "--out", args.out)
+    planner = None
+    if args.planner is not None:
+        planner = str(args.planner.resolve())
+        _check_planner(parser, args.planner, args.n_points)
     env = {"motors": str(args.motors.resolve()), "split": args.split,
            "placement": args.placement, "n_samples": args.n_samples,
            "n_points": args.n_points}  # fmt: skip
-    config = LabelConfig(env=env, epsilon=args.epsilon)
+    config = LabelConfig(env=env, epsilon=args.epsilon, planner=planner)
     try:
         n = label_dataset(config, args.out, args.episodes_per_motor, args.seed,
                           workers=args.workers,

@@ -4,9 +4,13 @@
 holds out the shards of every tenth part (by a hash of its id: parts, not states, are held out,
 so the validation figure is on parts the network never saw), and fits the two heads of
 ``ScorerNet``: the gain of each reachable candidate and, where labelled, the views a greedy finish
-still needs after it. It keeps the epoch with the lowest validation regret (the gain the
-network's top reachable pick loses against the oracle's best, averaged over states) and writes
-``<out>/scorer.pt`` + ``scorer.json`` and ``progress.csv``.
+still needs after it (squared errors), plus with ``--listwise W`` a ranking term of weight W
+(ListNet: cross-entropy between the softmax of the labelled and of the predicted gains over the
+reachable candidates, at a temperature of a tenth of the state's best gain), which weighs the
+order of the few best candidates of every state alike, where the squared error is dominated by
+the many near-zero gains of the end-game. It keeps the epoch with the lowest validation regret
+(the gain the network's top reachable pick loses against the oracle's best, averaged over
+states) and writes ``<out>/scorer.pt`` + ``scorer.json`` and ``progress.csv``.
 """
 
 from __future__ import annotations
@@ -108,7 +112,30 @@ def turned(
     return cloud, progress, roll(gain), roll(reachable), roll(togo)
 
 
-def _loss(net: ScorerNet, batch: tuple[torch.Tensor, ...]) -> torch.Tensor:
+# the listwise term's temperature: this share of the state's best gain [% points], at least
+# LISTWISE_MIN_T, so the target is as peaked at the end-game as after the first scan
+LISTWISE_T = 0.1
+LISTWISE_MIN_T = 0.05
+
+
+def listwise_loss(gain_hat: torch.Tensor, gain: torch.Tensor, reachable: torch.Tensor
+                  ) -> torch.Tensor:  # fmt: skip
+    """Mean over states of the cross-entropy between softmax(gain / T) and softmax of the
+    predicted gains at the same T, over the reachable candidates; gains in % points."""
+    some = reachable.any(dim=1)  # a state without a reachable candidate ranks nothing
+    gain_hat, gain, reachable = gain_hat[some], gain[some], reachable[some]
+    masked = torch.where(reachable > 0, gain, torch.full_like(gain, -1.0))
+    temperature = (LISTWISE_T * masked.max(dim=1, keepdim=True).values).clamp(min=LISTWISE_MIN_T)
+    off = torch.full_like(gain, -torch.inf)
+    target = torch.softmax(torch.where(reachable > 0, gain / temperature, off), dim=1)
+    logits = torch.where(reachable > 0, gain_hat * GAIN_SCALE / temperature, off)
+    log_q = torch.log_softmax(logits, dim=1)
+    ce = -(target * torch.where(reachable > 0, log_q, torch.zeros_like(log_q))).sum(dim=1)
+    return ce.mean()
+
+
+def _loss(net: ScorerNet, batch: tuple[torch.Tensor, ...], listwise: float = 0.0
+          ) -> torch.Tensor:  # fmt: skip
     cloud, progress, gain, reachable, togo = batch
     gain_hat, togo_hat = net(cloud, progress)
     gain_err = ((gain_hat - gain / GAIN_SCALE) ** 2 * reachable).sum() / reachable.sum().clamp(
@@ -118,7 +145,10 @@ def _loss(net: ScorerNet, batch: tuple[torch.Tensor, ...]) -> torch.Tensor:
     togo_err = ((togo_hat - torch.nan_to_num(togo)) ** 2 * labelled).sum() / labelled.sum().clamp(
         min=1
     )
-    return gain_err + togo_err
+    loss = gain_err + togo_err
+    if listwise:
+        loss = loss + listwise * listwise_loss(gain_hat, gain, reachable)
+    return loss
 
 
 def regret(net: ScorerNet, data: LabelSet) -> tuple[float, float]:
@@ -139,9 +169,9 @@ def regret(net: ScorerNet, data: LabelSet) -> tuple[float, float]:
 
 def train_scorer(
     labels: Path, out: Path, config: ScorerConfig, epochs: int = 40, seed: int = 0,
-    batch_size: int = 64, lr: float = 1e-3, threads: int = 2,
+    batch_size: int = 64, lr: float = 1e-3, threads: int = 2, listwise: float = 0.0,
 ) -> Path:  # fmt: skip
-    """Fit a scorer; returns the path of the kept ``scorer.pt``."""
+    """Fit a scorer (``listwise``: the ranking term's weight); returns the kept ``scorer.pt``."""
     torch.manual_seed(seed)
     torch.set_num_threads(threads)
     train_set, val_set = load_labels(labels)
@@ -161,7 +191,7 @@ def train_scorer(
         for start in range(0, len(order), batch_size):
             batch = train_set.tensors(order[start : start + batch_size])
             steps = torch.as_tensor(rng.integers(config.candidates.n_turns, size=len(batch[0])))
-            loss = _loss(net, turned(batch, steps, config.candidates))
+            loss = _loss(net, turned(batch, steps, config.candidates), listwise)
             optimiser.zero_grad()
             loss.backward()
             optimiser.step()
@@ -175,7 +205,7 @@ def train_scorer(
             best = val_regret
             extra = {"epoch": epoch, "val_regret_pct": val_regret, "val_best_pick": val_hit,
                      "train_states": len(train_set), "val_states": len(val_set),
-                     "labels": str(labels)}  # fmt: skip
+                     "labels": str(labels), "listwise": listwise}  # fmt: skip
             save_scorer(net, out / "scorer.pt", extra)
     text = io.StringIO()
     writer = csv.DictWriter(text, fieldnames=list(rows[0]))
@@ -198,6 +228,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--score", default="lookahead", choices=["gain", "lookahead"])
     p.add_argument("--threads", type=int, default=2, help="torch threads")
+    p.add_argument(
+        "--listwise", type=float, default=0.0, help="weight of the listwise ranking term"
+    )
     return p
 
 
@@ -209,10 +242,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error(f"--labels {args.labels}: no such folder")
     if args.epochs < 1:
         parser.error(f"--epochs {args.epochs} must be >= 1")
+    if not 0.0 <= args.listwise < float("inf"):
+        parser.error(f"--listwise {args.listwise} must be a finite weight >= 0")
     check_output_dir(parser, "--out", args.out)
     try:
         path = train_scorer(args.labels, args.out, ScorerConfig(score=args.score), args.epochs,
-                            args.seed, threads=args.threads)  # fmt: skip
+                            args.seed, threads=args.threads,
+                            listwise=args.listwise)  # fmt: skip
     except (FileNotFoundError, LabelSetError) as exc:
         parser.error(str(exc))
     command = " ".join(sys.argv[1:] if argv is None else argv)

@@ -71,3 +71,52 @@ def test_turning_the_part_on_the_table_rolls_the_labels_by_the_same_table_steps(
     rolled = cand.roll_turns(labels[0], 1)
     assert np.corrcoef(rolled, labels[1])[0, 1] > 0.98
     assert np.corrcoef(labels[0], labels[1])[0, 1] < np.corrcoef(rolled, labels[1])[0, 1]
+
+
+def test_a_scorer_driven_episode_takes_the_scorers_best_reachable_pick(label_env):
+    """DAgger labels: the states follow the scorer's own picks, each labelled by the oracle."""
+    import torch
+
+    from agents.policies.scorer import ScorerConfig, ScorerNet
+    from agents.scorer_labels import _Oracle
+
+    torch.manual_seed(0)
+    net = ScorerNet(ScorerConfig(n_points=label_env.config.n_points, stage1=(8, 16),
+                                 stage2=(32, 32), head=(32,), score="gain")).eval()  # fmt: skip
+    config = LabelConfig(epsilon=0.0)
+    arrays = label_episode(label_env, 0, seed=4, config=config, repeats=1, scorer=net)
+    greedy = label_episode(label_env, 0, seed=4, config=config, repeats=1)
+    assert not np.array_equal(arrays["gain"][1:2], greedy["gain"][1:2])
+    obs, info = label_env.reset(seed=4, options={"motor_index": 0})
+    oracle = _Oracle(label_env, config.candidates)
+    for row in range(len(arrays["gain"]) - 1):
+        views, _, reachable = oracle.state()
+        options = np.flatnonzero(reachable)
+        pick = int(options[np.argmax(net.scores(obs)[options])])
+        obs, _, _, _, info = label_env.step(label_env.action_for(views[pick]))
+        assert info["new_coverage"] == pytest.approx(arrays["gain"][row][pick], abs=1e-3)
+        assert np.array_equal(obs["cloud"].astype(np.float16), arrays["cloud"][row + 1])
+
+
+@pytest.mark.parametrize("case", ["missing", "wrong size"])
+def test_vpp_label_refuses_a_planner_that_is_not_a_scorer_for_its_clouds(
+    case, motor_dir, tmp_path, capsys
+):
+    import json
+
+    from agents.scorer_labels import main
+
+    planner = tmp_path / "scorer.pt"
+    if case == "wrong size":
+        planner.write_bytes(b"")
+        planner.with_suffix(".json").write_text(json.dumps({"config": {"n_points": 64}}))
+    argv = ["--motors", str(motor_dir), "--out", str(tmp_path / "labels"), "--planner",
+            str(planner), "--n-points", "256"]  # fmt: skip
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert "--planner" in err and (
+        "64-point" in err if case == "wrong size" else "not a scorer" in err
+    )
+    assert not (tmp_path / "labels").exists() or not any((tmp_path / "labels").iterdir())

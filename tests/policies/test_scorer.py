@@ -108,3 +108,21 @@ def test_the_returns_suite_takes_a_scorer_file_as_an_agent(label_dir, tmp_path, 
     assert vpp_eval(argv) == 0
     report = json.loads((out / "suite.json").read_text())
     assert [r["agent"] for r in report["summary"]] == ["scorer"] * 3
+
+
+def test_the_listwise_term_is_lowest_for_the_labelled_order_and_ignores_unreachable_views():
+    from agents.policies.scorer import GAIN_SCALE
+    from agents.train_scorer import listwise_loss
+
+    rng = np.random.default_rng(1)
+    gain = torch.as_tensor(rng.uniform(0, 20, (4, 30)), dtype=torch.float32)
+    gain[3] *= 0.05  # an end-game state: gains of a point or less
+    reachable = torch.as_tensor(rng.random((4, 30)) < 0.7)
+    reachable[2] = False  # nothing reachable: ranks nothing
+    exact = listwise_loss(gain / GAIN_SCALE, gain, reachable)
+    reversed_order = listwise_loss(-gain / GAIN_SCALE, gain, reachable)  # cross-entropy >= entropy
+    noisy = listwise_loss((gain + torch.randn_like(gain)) / GAIN_SCALE, gain, reachable)
+    assert torch.isfinite(exact) and exact < noisy and exact < reversed_order
+    moved = (gain / GAIN_SCALE).clone()
+    moved[~reachable] = 1e3  # predictions for views the cell cannot take do not count
+    assert torch.allclose(listwise_loss(moved, gain, reachable), exact)
