@@ -127,8 +127,16 @@ def test_livez_and_health_name_the_process_version_commit_and_policy_hashes(clie
     assert health["policy_sha256"] == lock
 
 
-def test_decisions_run_on_the_pinned_number_of_torch_threads(client):
-    assert torch.get_num_threads() == ServiceSettings().torch_threads == 1
+def test_decisions_run_on_the_pinned_number_of_torch_threads():
+    """Loading the service pins torch's threads for the threads decisions run on, whatever the
+    process had set before. Asked from a fresh thread, as a decision runs on the thread pool: a
+    thread that set its own count earlier (this test's main thread) keeps it under OpenMP."""
+    torch.set_num_threads(2)
+    app = create_app(ServiceSettings(cells=1))
+    with TestClient(app), ThreadPoolExecutor(1) as pool:
+        assert app.state.loader.wait(120.0), app.state.loader.error
+        threads = pool.submit(torch.get_num_threads).result()
+        assert threads == ServiceSettings().torch_threads == 1
 
 
 def test_an_evaluation_loads_its_policy_onto_the_pinned_threads():
