@@ -4,7 +4,7 @@
 holds out the shards of every tenth part (by a hash of its id: parts, not states, are held out,
 so the validation figure is on parts the network never saw), and fits the two heads of
 ``ScorerNet``: the gain of each reachable candidate and, where labelled, the views a greedy finish
-still needs after it (squared errors), plus with ``--listwise W`` a ranking term of weight W
+still needs after it (squared errors), plus a ranking term of weight ``--listwise`` (default 1)
 (ListNet: cross-entropy between the softmax of the labelled and of the predicted gains over the
 reachable candidates, at a temperature of a tenth of the state's best gain), which weighs the
 order of the few best candidates of every state alike, where the squared error is dominated by
@@ -30,7 +30,7 @@ import torch
 
 from agents.cli_checks import HelpFormatter, add_version, check_output_dir
 from agents.policies.candidates import CandidateViews
-from agents.policies.scorer import GAIN_SCALE, ScorerConfig, ScorerNet, save_scorer
+from agents.policies.scorer import GAIN_SCALE, SCORE_MODES, ScorerConfig, ScorerNet, save_scorer
 from motorgen.export import atomic_write
 
 __all__ = ["LabelSet", "load_labels", "main", "train_scorer", "turned"]
@@ -116,6 +116,10 @@ def turned(
 # LISTWISE_MIN_T, so the target is as peaked at the end-game as after the first scan
 LISTWISE_T = 0.1
 LISTWISE_MIN_T = 0.05
+# its weight by default: on the same labels (oracle + one DAgger round) it took the scorer from
+# 9.05 to 8.15 scans on the returns suite and its validation regret from 3.99 to 3.41 % points
+# (docs/results.md)
+LISTWISE_WEIGHT = 1.0
 
 
 def listwise_loss(gain_hat: torch.Tensor, gain: torch.Tensor, reachable: torch.Tensor
@@ -169,7 +173,7 @@ def regret(net: ScorerNet, data: LabelSet) -> tuple[float, float]:
 
 def train_scorer(
     labels: Path, out: Path, config: ScorerConfig, epochs: int = 40, seed: int = 0,
-    batch_size: int = 64, lr: float = 1e-3, threads: int = 2, listwise: float = 0.0,
+    batch_size: int = 64, lr: float = 1e-3, threads: int = 2, listwise: float = LISTWISE_WEIGHT,
 ) -> Path:  # fmt: skip
     """Fit a scorer (``listwise``: the ranking term's weight); returns the kept ``scorer.pt``."""
     torch.manual_seed(seed)
@@ -226,10 +230,13 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, required=True, help="run folder")
     p.add_argument("--epochs", type=int, default=40)
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--score", default="lookahead", choices=["gain", "lookahead"])
+    p.add_argument("--score", default=ScorerConfig.score, choices=list(SCORE_MODES))
     p.add_argument("--threads", type=int, default=2, help="torch threads")
     p.add_argument(
-        "--listwise", type=float, default=0.0, help="weight of the listwise ranking term"
+        "--listwise",
+        type=float,
+        default=LISTWISE_WEIGHT,
+        help="weight of the listwise ranking term (0: squared errors only)",
     )
     return p
 

@@ -65,7 +65,8 @@ class ScorerConfig:
     stage2: tuple[int, ...] = (128, 128)
     head: tuple[int, ...] = (256,)
     grid: SetCoverGrid = field(default_factory=SetCoverGrid)
-    score: str = "lookahead"
+    # "gain" ranked better when both were measured (8.33 against 9.33 scans, docs/results.md)
+    score: str = "gain"
     shortlist: int = 16
     max_steps: int = 10
 
