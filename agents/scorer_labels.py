@@ -357,11 +357,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error(f"--motors {args.motors}: no manifest.jsonl (run motorgen first)")
     if args.episodes_per_motor < 1 or args.workers < 1 or not 0.0 <= args.epsilon <= 1.0:
         parser.error("--episodes-per-motor and --workers must be >= 1, --epsilon in [0, 1]")
-    check_output_dir(parser, "--out", args.out)
     planner = None
     if args.planner is not None:
-        planner = str(args.planner.resolve())
         _check_planner(parser, args.planner, args.n_points)
+        planner = str(args.planner.resolve())
+    check_output_dir(parser, "--out", args.out)
     env = {"motors": str(args.motors.resolve()), "split": args.split,
            "placement": args.placement, "n_samples": args.n_samples,
            "n_points": args.n_points}  # fmt: skip

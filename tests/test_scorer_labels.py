@@ -119,4 +119,4 @@ def test_vpp_label_refuses_a_planner_that_is_not_a_scorer_for_its_clouds(
     assert "--planner" in err and (
         "64-point" in err if case == "wrong size" else "not a scorer" in err
     )
-    assert not (tmp_path / "labels").exists() or not any((tmp_path / "labels").iterdir())
+    assert not (tmp_path / "labels").exists()  # refused before anything is written
