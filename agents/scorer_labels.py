@@ -32,7 +32,6 @@ import io
 import json
 import sys
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -44,6 +43,7 @@ from agents.cli_checks import HelpFormatter, add_version, check_output_dir
 from agents.env.inspect_env import EnvConfig
 from agents.env.placement import PLACEMENTS
 from agents.policies.candidates import CandidateViews
+from agents.process_pool import torch_safe_pool
 from motorgen.export import atomic_write
 from motorgen.ray_cluster import RayUnavailableError, init_ray, ray_requested
 
@@ -279,7 +279,7 @@ def label_dataset(
             atomic_write(out / name, data)
             bar.update()
     elif workers > 1:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
+        with torch_safe_pool(workers) as pool:  # the --planner check loaded torch here
             indices, seeds = [i for i, _ in jobs], [s for _, s in jobs]
             for name, data in pool.map(_label_task, [config] * len(jobs), indices, seeds):
                 atomic_write(out / name, data)
@@ -336,17 +336,20 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _check_planner(parser: argparse.ArgumentParser, path: Path, n_points: int) -> None:
-    """Exit 2 with one line unless ``path`` is a scorer for clouds of ``n_points`` rows."""
-    record = path.with_suffix(".json")
-    if path.suffix != ".pt" or not path.is_file() or not record.is_file():
-        parser.error(f"--planner {path}: not a scorer (a .pt beside its .json)")
+    """Exit 2 with one line unless ``path`` loads as a scorer for clouds of ``n_points`` rows
+    (before any worker starts: a worker that cannot load it would fail with a traceback).
+    The loaded net serves this process's own episodes (``_SCORERS``)."""
+    from agents.policies.load import PolicyError
+    from agents.policies.scorer import load_scorer
+
     try:
-        size = json.loads(record.read_text())["config"]["n_points"]
-    except (ValueError, KeyError, TypeError) as exc:
-        parser.error(f"--planner {path}: unreadable record {record.name} ({exc})")
-    if size != n_points:
-        parser.error(f"--planner {path}: the scorer reads {size}-point clouds, --n-points is "
-                     f"{n_points}")  # fmt: skip
+        net, _ = load_scorer(path)
+    except PolicyError as exc:
+        parser.error(f"--planner: {exc}")
+    if net.config.n_points != n_points:
+        parser.error(f"--planner {path}: the scorer reads {net.config.n_points}-point clouds, "
+                     f"--n-points is {n_points}")  # fmt: skip
+    _SCORERS[str(path.resolve())] = net
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -13,9 +13,7 @@ plays their held-out split (by seed), which no shipped policy was trained on.
 from __future__ import annotations
 
 import json
-import multiprocessing
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -39,6 +37,7 @@ from agents.decision_spread import plot_decision_spread, spread_markdown, spread
 from agents.env.motors import split_of
 from agents.env.placement import NOMINAL, PLACEMENTS, Placement, PlacementDistribution
 from agents.evaluate import EpisodeRecord, markdown_table, mean_std, run_episode
+from agents.process_pool import torch_safe_pool
 from motorgen.export import atomic_write, figure_png
 from motorgen.generate import GenerationOptions
 from motorgen.options import SIZE_CLASSES
@@ -256,10 +255,7 @@ def run_suite(
     if jobs == 1 or len(todo) == 1:
         outcomes = [_run_condition(job) for job in todo]
     else:
-        # forkserver, not fork: a child forked after this process ran torch (a scorer is loaded
-        # here to check it) hung in torch's load_state_dict (its thread pool's locks copied held)
-        context = multiprocessing.get_context("forkserver")
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
+        with torch_safe_pool(jobs) as pool:  # a scorer may have been loaded here to check it
             outcomes = list(pool.map(_run_condition, todo))
     for job, outcome in zip(todo, outcomes, strict=True):
         result.records[job.condition] = outcome

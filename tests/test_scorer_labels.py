@@ -98,24 +98,28 @@ def test_a_scorer_driven_episode_takes_the_scorers_best_reachable_pick(label_env
         assert np.array_equal(obs["cloud"].astype(np.float16), arrays["cloud"][row + 1])
 
 
-@pytest.mark.parametrize("case", ["missing", "wrong size"])
+@pytest.mark.parametrize("case", ["missing", "corrupt", "wrong size"])
 def test_vpp_label_refuses_a_planner_that_is_not_a_scorer_for_its_clouds(
     case, motor_dir, tmp_path, capsys
 ):
-    import json
-
+    from agents.policies.scorer import ScorerConfig, ScorerNet, save_scorer
     from agents.scorer_labels import main
 
     planner = tmp_path / "scorer.pt"
-    if case == "wrong size":
-        planner.write_bytes(b"")
-        planner.with_suffix(".json").write_text(json.dumps({"config": {"n_points": 64}}))
+    if case == "corrupt":  # not torch's format: its error is many lines long
+        planner.write_bytes(b"x")
+        planner.with_suffix(".json").write_text('{"config": {"n_points": 256}}')
+    if case == "wrong size":  # a real scorer, trained for 64-point clouds
+        save_scorer(ScorerNet(ScorerConfig(n_points=64, stage1=(8,), stage2=(8,), head=(8,))),
+                    planner, {})  # fmt: skip
     argv = ["--motors", str(motor_dir), "--out", str(tmp_path / "labels"), "--planner",
             str(planner), "--n-points", "256"]  # fmt: skip
     with pytest.raises(SystemExit) as exc:
         main(argv)
     assert exc.value.code == 2
-    err = capsys.readouterr().err.strip().splitlines()[-1]
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert not any(line.startswith("Traceback") for line in lines)
+    err = lines[-1]
     assert "--planner" in err and (
         "64-point" in err if case == "wrong size" else "not a scorer" in err
     )

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import pickle
 import threading
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
@@ -33,6 +34,7 @@ from torch import nn
 from agents.baselines.setcover import SetCoverGrid
 from agents.env.observation import observation_space
 from agents.policies.candidates import CandidateViews
+from agents.policies.load import PolicyError
 from agents.policies.pcn import PCNExtractor
 
 if TYPE_CHECKING:
@@ -134,11 +136,22 @@ class ScorerNet(nn.Module):
 
 
 def load_scorer(path: str | Path) -> tuple[ScorerNet, dict[str, Any]]:
-    """A scorer from ``<name>.pt`` and its ``<name>.json``; returns the net and the json record."""
+    """A scorer from ``<name>.pt`` and its ``<name>.json``; returns the net and the json record.
+
+    Raises:
+        PolicyError: either file is missing or unreadable, or the tensors do not fit the
+            record's network (every way a load fails, so a CLI can refuse it in one line).
+    """
     path = Path(path)
-    record = json.loads(path.with_suffix(".json").read_text())
-    net = ScorerNet(ScorerConfig.from_dict(record["config"]))
-    net.load_state_dict(torch.load(path, map_location="cpu", weights_only=True))
+    try:
+        record = json.loads(path.with_suffix(".json").read_text())
+        net = ScorerNet(ScorerConfig.from_dict(record["config"]))
+        net.load_state_dict(torch.load(path, map_location="cpu", weights_only=True))
+    except (OSError, ValueError, KeyError, TypeError, RuntimeError, pickle.UnpicklingError) as exc:
+        first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]  # torch's run on
+        raise PolicyError(
+            f"{path}: not a scorer (a loadable .pt beside its .json): {first}"
+        ) from exc
     net.eval()
     return net, record
 
