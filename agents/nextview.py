@@ -18,6 +18,7 @@ is reachable and plannable, ``NoReachableViewError`` says why.
 
 from __future__ import annotations
 
+import itertools
 import threading
 import time
 from collections.abc import Iterator
@@ -175,18 +176,29 @@ class DecisionPolicy(Protocol):
         self, observation: dict[str, np.ndarray] | None, scans_done: int, mapper: ActionMapper
     ) -> np.ndarray:
         """The action in [-1, 1]^mapper.dim for this observation (None when n_points is 0), or
-        (n, mapper.dim) actions ranked best first (a scorer's candidates): ``decide`` then tries
-        them in that order instead of searching around the first."""
+        (n, mapper.dim) actions ranked best first (a scorer's candidates, a survey-start policy's
+        survey view and its network's action): ``decide`` tries them in that order, then
+        searches around the last."""
         ...
 
 
 class LearnedPolicy:
-    """A trained SB3 policy from ``assets/policies/<name>.zip`` (loaded with ``load_policy``)."""
+    """A trained SB3 policy from ``assets/policies/<name>.zip`` (loaded with ``load_policy``).
+
+    A survey-start policy (``agents.policies.canonical``) proposes its survey or retake first and
+    its network's action second, so ``decide`` falls back to the network where the cell cannot
+    take the first.
+
+    Args:
+        policy: the loaded policy.
+        ranges: the action ranges (the survey's distance becomes an action through them).
+    """
 
     kind = "learned"
 
-    def __init__(self, policy: LoadedPolicy) -> None:
+    def __init__(self, policy: LoadedPolicy, ranges: ViewRanges) -> None:
         self.policy = policy
+        self.ranges = ranges
         self.name = policy.name
         self.action_types = (policy.action_type,)
         self.n_points = policy.n_points
@@ -196,7 +208,12 @@ class LearnedPolicy:
 
     def propose(self, observation: np.ndarray, scans_done: int, mapper: ActionMapper) -> np.ndarray:
         with self._lock:
-            return self.policy.act(observation)
+            action = self.policy.act(observation)
+            survey = self.policy.survey
+            first = None if survey is None else survey.action(
+                observation, scans_done, mapper, self.ranges
+            )
+        return action if first is None else np.stack([first, action])
 
 
 # The published heuristic's six views, then a second ring lower down (theta 67.5 deg, the sector's
@@ -261,9 +278,11 @@ def discover_policies(
     directory = Path(policy_dir)
     if directory.is_dir():
         for path in sorted(directory.glob("*.zip")):
-            learned = LearnedPolicy(load_policy(path))
+            learned = LearnedPolicy(load_policy(path), ranges)
             policies[learned.name] = learned
         for path in sorted(directory.glob("*.pt")):
+            if path.name.endswith(".yaw.pt"):  # a survey-start policy's estimator
+                continue
             net, _ = load_scorer(path)
             policies[path.stem] = ScorerPolicy(net, ranges, path.stem)
     return policies
@@ -440,10 +459,9 @@ def decide(
             )
     with clock("policy"):
         proposal = np.asarray(policy.propose(obs, scans_done, mapper), dtype=np.float32)
-    # one action (then seeded neighbours are searched), or a ranking of actions, best first
+    # one action, or a ranking of actions, best first; then seeded neighbours of the last
     ranking = np.clip(proposal.reshape(-1, mapper.dim), -1.0, 1.0)
-    action = ranking[0]
-    candidates = iter(ranking) if len(ranking) > 1 else _candidates(action, fallback)
+    candidates = itertools.chain(ranking[:-1], _candidates(ranking[-1], fallback))
     with clock("body"):
         cell.set_object(points=body_points(points))
 

@@ -31,7 +31,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
 from agents.cli_checks import HelpFormatter, add_version, check_output_dir, check_policy_zip
 from agents.env import ENV_ID
-from agents.env.inspect_env import CEILINGS
+from agents.env.inspect_env import CEILINGS, EnvConfig
 from agents.env.part_args import add_part_arguments, check_parts
 from agents.env.placement import PLACEMENTS
 from agents.policies.load import ALGORITHMS
@@ -326,6 +326,21 @@ def _parser() -> argparse.ArgumentParser:
         help="coverable ceiling of a turned part: its own, or the unturned part's (one per part "
         "and pose; an approximation for training, see InspectEnv)",
     )
+    p.add_argument(
+        "--survey",
+        type=float,
+        nargs=3,
+        metavar=("PHI", "THETA", "R"),
+        default=None,
+        help="start every episode with this survey scan and its canonical retake "
+        "(agents.env.survey; the canonical planner's base policy's first view)",
+    )
+    p.add_argument(
+        "--survey-yaw-noise",
+        type=float,
+        default=0.0,
+        help="std of the yaw error [deg] the survey's retake is trained with",
+    )
     add_part_arguments(p)
     p.add_argument("--seed", type=int, default=0, help="seed of networks, envs and evaluation")
     p.add_argument("--n-envs", type=int, default=TrainConfig.n_envs, help="parallel envs")
@@ -386,6 +401,13 @@ def _check_inputs(parser: argparse.ArgumentParser, args: argparse.Namespace) -> 
         if getattr(args, name) < 1:
             parser.error(f"--{name.replace('_', '-')} {getattr(args, name)} must be >= 1")
     check_parts(parser, args, ["train", "heldout"])  # training, and its held-out evaluation
+    try:
+        EnvConfig(
+            survey=tuple(args.survey) if args.survey else None,
+            survey_yaw_noise_deg=args.survey_yaw_noise,
+        )
+    except ValueError as exc:
+        parser.error(f"--survey: {exc}")
     if args.resume and not (args.out / "config.json").is_file():
         parser.error(f"--resume: {args.out}/config.json not found")
     if args.init_from is not None:
@@ -408,6 +430,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         "units": args.units,
         "placement": args.placement,
         "ceiling": args.ceiling,
+        "survey": tuple(args.survey) if args.survey else None,
+        "survey_yaw_noise_deg": args.survey_yaw_noise,
     }
     config = TrainConfig(
         algo=args.algo,

@@ -27,6 +27,7 @@ from agents.env.observation import encode_observation, observation_space, observ
 from agents.env.placement import NOMINAL, Placement, PlacementDistribution, resolve_placement
 from agents.env.render import coverage_frame
 from agents.env.rewards import REWARDS, RewardInput
+from agents.env.survey import SurveyStart
 from agents.scanner import DEFAULT_VOXEL_M, CameraModel, VoxelGrid, acquire
 
 __all__ = ["CEILINGS", "GOAL_BASES", "EnvConfig", "InspectEnv"]
@@ -63,9 +64,17 @@ class EnvConfig:
     turntable: str = "relative"
     placement: str | Placement | PlacementDistribution = "nominal"
     ceiling: str = "exact"
+    survey: tuple[float, float, float] | None = None
+    survey_yaw_noise_deg: float = 0.0
 
     def __post_init__(self) -> None:
         resolve_placement(self.placement)
+        if self.survey is not None:
+            SurveyStart(*self.survey)  # validates
+        if not 0.0 <= self.survey_yaw_noise_deg <= 180.0:
+            raise ValueError(
+                f"survey_yaw_noise_deg = {self.survey_yaw_noise_deg} must be in 0..180"
+            )
         if self.ceiling not in CEILINGS:
             raise ValueError(f"ceiling {self.ceiling!r} must be one of {CEILINGS}")
         if self.action_type not in MAPPERS:
@@ -171,7 +180,13 @@ class InspectEnv(gym.Env):
     so training on random yaws computes one ceiling per part and pose, not one per episode. Part,
     jaws and look-at turn together, so the two differ only by the clamp plate and the table
     top, which do not turn, and by where the ceiling's 15 deg table grid falls: 0 to 0.05 % of the
-    samples, tests/env/test_placement.py; for training, never for evaluation).
+    samples, tests/env/test_placement.py; for training, never for evaluation),
+    ``survey`` ((phi, theta, r) of a survey start, ``agents.env.survey``; None: episodes start
+    at home with nothing seen): every reset then takes the survey scan and, for a lying part
+    turned more than the threshold, its retake with the table at minus the clamping's yaw plus
+    Gaussian noise of ``survey_yaw_noise_deg`` (what the run-time estimate's error looks like),
+    each a step of the episode as a planner's would be; for training the canonical planner,
+    whose evaluation takes both views itself from its estimate.
 
     ``info["placement"]`` = ``{yaw_deg, offset_m, pose}`` of the episode's clamping.
     """
@@ -224,7 +239,9 @@ class InspectEnv(gym.Env):
         self._select_motor(int(index), placement)
         self._clear_episode()
         self.assets.coverage.reset()
-        return self._observation(), self._info(reachable=True, reason="reset", new_pct=0.0)
+        if self.config.survey is not None:
+            self._survey_start(SurveyStart(*self.config.survey))
+        return self._observation(), self._info(reachable=True, reason="reset", new_pct=self.psi)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self._motor_index < 0:
@@ -259,6 +276,32 @@ class InspectEnv(gym.Env):
             raise RuntimeError("call reset() before render()")
         coverage = self.assets.coverage
         return coverage_frame(coverage.points, coverage.covered, self.counted_samples())
+
+    def _survey_start(self, survey: SurveyStart) -> None:
+        """The survey scan (the table at 0: the orientation it sees is the yaw), then its retake
+        at the (noisy) canonical table angle if reachable."""
+        self._forced_step(survey.view)
+        noise = self.config.survey_yaw_noise_deg
+        yaw = self.placement.yaw_deg + (float(self.np_random.normal(0.0, noise)) if noise else 0.0)
+        turn = survey.retake_turn_deg(yaw, lying=self.placement.pose == "side")
+        if turn is None:
+            return
+        retake = survey.view._replace(turntable_deg=float((self.turntable_deg + turn) % 360.0))
+        if self.can_take(retake):
+            self._forced_step(retake)
+
+    def _forced_step(self, view: View) -> None:
+        if self._move_to(view).ok:
+            self._scan(view)
+        else:
+            self.unreachable += 1
+        self.steps += 1
+
+    def can_take(self, view: View) -> bool:
+        """Whether the cell reaches ``view`` from the current state and may turn the table to it
+        (what a planner checks before it commits to a view; the path is planned by the step)."""
+        reach = self.cell.reach(self.T_base_camera(view), view.turntable_deg, self.q)
+        return bool(reach.ok and self.cell.is_valid(self.q, view.turntable_deg))
 
     # --- the parts of a step -------------------------------------------------------------------
 

@@ -26,6 +26,7 @@ from motorgen.card import sha256_file
 
 if TYPE_CHECKING:
     from agents.env import InspectEnv
+    from agents.policies.canonical import SurveyPlan
 
 __all__ = [
     "ALGORITHMS",
@@ -118,11 +119,14 @@ class LoadedPolicy:
         name: the file stem, e.g. "sac_dense_3t1r".
         model: the SB3 algorithm (only ``predict`` is used).
         config: the training config written next to the model.
+        survey: the first two views of a policy trained with a survey start
+            (``agents.policies.canonical.SurveyPlan``); None for the others.
     """
 
     name: str
     model: BaseAlgorithm
     config: dict[str, Any]
+    survey: SurveyPlan | None = None
 
     @property
     def action_type(self) -> str:
@@ -175,11 +179,20 @@ def load_policy(path: str | Path) -> LoadedPolicy:
         raise PolicyError(
             f"{path}: observation {model.observation_space} does not hold a cloud of {expected}"
         )
-    return LoadedPolicy(path.stem, model, config)
+    survey = None
+    if config["env"].get("survey"):
+        from agents.policies.canonical import SurveyPlan  # imports this module's PolicyError
+
+        survey = SurveyPlan.for_policy(path, config["env"]["survey"])
+    return LoadedPolicy(path.stem, model, config, survey)
 
 
 class PolicyPlanner:
-    """A trained policy as a planner of the evaluation (it sees only the observation)."""
+    """A trained policy as a planner of the evaluation (it sees only the observation).
+
+    A survey-start policy takes its survey and retake from its ``SurveyPlan`` when the cell can
+    take them (as the service's ``decide`` tries them first), its network's action otherwise.
+    """
 
     def __init__(self, policy: LoadedPolicy) -> None:
         self.policy = policy
@@ -203,6 +216,15 @@ class PolicyPlanner:
                 f"policy {self.name} outputs {self.policy.action_type} actions, "
                 f"the environment expects {env.config.action_type}"
             )
+        self._env = env
 
     def act(self, obs: dict[str, np.ndarray], info: dict[str, Any]) -> np.ndarray:
+        survey = self.policy.survey
+        if survey is not None:
+            env = self._env
+            view = survey.view(obs, env.scans)
+            if view is not None:
+                view = view._replace(turntable_deg=(env.turntable_deg + view.turntable_deg) % 360)
+                if env.can_take(view):
+                    return env.action_for(view)
         return self.policy.act(obs)

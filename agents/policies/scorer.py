@@ -19,11 +19,9 @@ code), ``<name>.json`` the configuration and training record.
 from __future__ import annotations
 
 import itertools
-import json
-import pickle
 import threading
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -34,8 +32,8 @@ from torch import nn
 from agents.baselines.setcover import SetCoverGrid
 from agents.env.observation import observation_space
 from agents.policies.candidates import CandidateViews
-from agents.policies.load import PolicyError
 from agents.policies.pcn import PCNExtractor
+from agents.policies.torch_files import load_net, save_net
 
 if TYPE_CHECKING:
     from agents.env import InspectEnv
@@ -139,36 +137,15 @@ def load_scorer(path: str | Path) -> tuple[ScorerNet, dict[str, Any]]:
     """A scorer from ``<name>.pt`` and its ``<name>.json``; returns the net and the json record.
 
     Raises:
-        PolicyError: either file is missing or unreadable, or the tensors do not fit the
-            record's network (every way a load fails, so a CLI can refuse it in one line).
+        PolicyError: every way the load fails (``agents.policies.torch_files.load_net``).
     """
-    path = Path(path)
-    try:
-        record = json.loads(path.with_suffix(".json").read_text())
-        net = ScorerNet(ScorerConfig.from_dict(record["config"]))
-        net.load_state_dict(torch.load(path, map_location="cpu", weights_only=True))
-    except (OSError, ValueError, KeyError, TypeError, RuntimeError, pickle.UnpicklingError) as exc:
-        first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]  # torch's run on
-        raise PolicyError(
-            f"{path}: not a scorer (a loadable .pt beside its .json): {first}"
-        ) from exc
-    net.eval()
-    return net, record
+    net, record = load_net(path, lambda raw: ScorerNet(ScorerConfig.from_dict(raw)), "a scorer")
+    return net, record  # type: ignore[return-value]
 
 
 def save_scorer(net: ScorerNet, path: Path, extra: dict[str, Any]) -> None:
     """Weights (tensors only) and the json record, both written atomically."""
-    import io
-
-    from motorgen.export import atomic_write
-
-    buffer = io.BytesIO()
-    torch.save(net.state_dict(), buffer)
-    atomic_write(path, buffer.getvalue())
-    config = asdict(net.config)
-    atomic_write(
-        path.with_suffix(".json"), json.dumps({"config": config, **extra}, indent=1).encode()
-    )
+    save_net(net, net.config, path, extra)
 
 
 class ScorerPlanner:
@@ -213,8 +190,7 @@ class ScorerPlanner:
             raise RuntimeError("call begin_episode() before act()")
         ranked = self.ranked_views(obs, env.ranges, env.turntable_deg)
         for view in ranked[: self.max_tries]:
-            reach = env.cell.reach(env.T_base_camera(view), view.turntable_deg, env.q)
-            if reach.ok and env.cell.is_valid(env.q, view.turntable_deg):
+            if env.can_take(view):
                 return env.action_for(view)
         return env.action_for(ranked[0])
 
