@@ -28,7 +28,7 @@ from agents.cell import Cell
 from agents.cli_checks import HelpFormatter, add_version, check_output_dir
 from agents.env.actions import T_base_camera
 from agents.env.motor_assets import MotorAssets
-from agents.env.motors import MotorSet, MotorSetError
+from agents.env.motors import UNITS_TO_M, MotorSet, MotorSetError
 from agents.env.observation import encode_cloud
 from agents.env.placement import PLACEMENTS
 from agents.env.survey import SurveyStart, wrap_deg
@@ -191,7 +191,8 @@ def _parser() -> argparse.ArgumentParser:
     add_version(p)
     p.add_argument("--motors", type=Path, action="append", required=True,
                    help="a motorgen directory or a folder of parts (repeatable)")  # fmt: skip
-    p.add_argument("--units", default="mm", help="length unit of a part folder's files")
+    p.add_argument("--units", default="mm", choices=sorted(UNITS_TO_M),
+                   help="length unit of a part folder's files")  # fmt: skip
     p.add_argument("--out", type=Path, required=True, help="run directory")
     p.add_argument("--per-motor", type=int, default=24, help="random clampings per part")
     p.add_argument("--epochs", type=int, default=40, help="training epochs")

@@ -20,6 +20,7 @@ from agents.scorer_labels import main as vpp_label
 from agents.sweep import main as vpp_sweep
 from agents.train import main as vpp_train
 from agents.train_scorer import main as vpp_train_scorer
+from agents.train_yaw import main as vpp_train_yaw
 from vppservice.cli import main as vppservice
 from vppservice.demo import main as vpp
 
@@ -31,6 +32,7 @@ COMMANDS = {
     "vpp-sweep": vpp_sweep,
     "vpp-label": vpp_label,
     "vpp-train-scorer": vpp_train_scorer,
+    "vpp-train-yaw": vpp_train_yaw,
     "vppservice": vppservice,
     "vpp": vpp,
 }
@@ -158,6 +160,9 @@ def test_one_extension_rule_upper_case_suffixes_are_accepted(mm_mesh, tmp_path):
         ("vppservice", ["--log-level", "foo"], "--log-level"),
         ("vppservice", ["--policy-dir", "/nonexistent/policies"], "/nonexistent/policies"),
         ("vpp-eval", ["--agent", "random", "--units", "furlong"], "--units"),
+        ("vpp-train", ["--out", "OUT", "--survey", "120", "60", "0"], "--survey"),
+        ("vpp-train-yaw", ["--motors", "OUT", "--out", "OUT", "--epochs", "0"], "--epochs"),
+        ("vpp-train-yaw", ["--motors", "OUT", "--out", "OUT", "--units", "furlong"], "--units"),
     ],
 )
 def test_bad_values_are_refused_naming_the_flag(command, argv, message, tmp_path, capsys):

@@ -33,6 +33,7 @@ import agents.scorer_labels
 import agents.sweep
 import agents.train
 import agents.train_scorer
+import agents.train_yaw
 import motorgen.cli
 import vppservice.cli
 import vppservice.demo
@@ -49,6 +50,7 @@ PARSERS: dict[str, Callable[[], argparse.ArgumentParser]] = {
     "vpp-sweep": agents.sweep._parser,
     "vpp-label": agents.scorer_labels._parser,
     "vpp-train-scorer": agents.train_scorer._parser,
+    "vpp-train-yaw": agents.train_yaw._parser,
     "vppservice": vppservice.cli.build_parser,
     "vpp": vppservice.demo.build_parser,
 }

@@ -42,7 +42,8 @@ __all__ = [
 
 ALGORITHMS: dict[str, type[BaseAlgorithm]] = {"sac": SAC, "ppo": PPO}
 LOCK_NAME = "policies.lock"
-_LOCKED_SUFFIXES = (".zip", ".json")
+# the pickled policies, their configs and the tensor files beside them (scorers, yaw estimators)
+_LOCKED_SUFFIXES = (".zip", ".json", ".pt")
 
 
 class PolicyError(ValueError):
@@ -89,7 +90,7 @@ def verify_policy_lock(policy_dir: str | Path, allow_unlocked: bool = False) -> 
             are then only reported by the returned hashes).
 
     Returns:
-        file name -> sha256 of every ``.zip`` and ``.json`` in the folder.
+        file name -> sha256 of every ``.zip``, ``.json`` and ``.pt`` in the folder.
 
     Raises:
         PolicyLockError: a file is unlisted or its hash differs (or the lock file is missing

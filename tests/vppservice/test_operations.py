@@ -182,6 +182,15 @@ def test_an_unlisted_or_changed_policy_file_is_refused_unless_allowed(tmp_path):
     assert verify_policy_lock(folder, allow_unlocked=True)["ppo_dense_3t1r.zip"]
 
 
+def test_an_unlisted_tensor_file_is_refused_too(tmp_path):
+    """Scorers and yaw estimators (``.pt``) unpickle no code, but they steer the decisions."""
+    folder = _policy_copy(tmp_path)
+    shutil.copy(POLICY_DIR / LOCK_NAME, folder / LOCK_NAME)
+    (folder / "ppo_dense_3t1r.yaw.pt").write_bytes(b"tensors")
+    with pytest.raises(PolicyLockError, match=r"ppo_dense_3t1r\.yaw\.pt"):
+        verify_policy_lock(folder)
+
+
 def test_the_service_does_not_load_an_unlocked_policy_folder_and_says_why(tmp_path):
     app = create_app(ServiceSettings(cells=1, policy_dir=_policy_copy(tmp_path)))
     with TestClient(app) as client:
