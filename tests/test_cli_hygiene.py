@@ -14,6 +14,7 @@ import trimesh
 
 from agents.cell.cli import main as vpp_cell
 from agents.cli_checks import package_version
+from agents.distill import main as vpp_distill
 from agents.evaluate import main as vpp_eval
 from agents.scanner.cli import main as vpp_scan
 from agents.scorer_labels import main as vpp_label
@@ -33,6 +34,7 @@ COMMANDS = {
     "vpp-label": vpp_label,
     "vpp-train-scorer": vpp_train_scorer,
     "vpp-train-yaw": vpp_train_yaw,
+    "vpp-distill": vpp_distill,
     "vppservice": vppservice,
     "vpp": vpp,
 }

@@ -27,6 +27,7 @@ from pathlib import Path
 import pytest
 
 import agents.cell.cli
+import agents.distill
 import agents.evaluate
 import agents.scanner.cli
 import agents.scorer_labels
@@ -51,6 +52,7 @@ PARSERS: dict[str, Callable[[], argparse.ArgumentParser]] = {
     "vpp-label": agents.scorer_labels._parser,
     "vpp-train-scorer": agents.train_scorer._parser,
     "vpp-train-yaw": agents.train_yaw._parser,
+    "vpp-distill": agents.distill._parser,
     "vppservice": vppservice.cli.build_parser,
     "vpp": vppservice.demo.build_parser,
 }

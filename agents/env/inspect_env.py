@@ -288,6 +288,7 @@ class InspectEnv(gym.Env):
             return
         retake = survey.view._replace(turntable_deg=float((self.turntable_deg + turn) % 360.0))
         if self.can_take(retake):
+            self._retaken = VoxelGrid(DEFAULT_VOXEL_M)  # from the retake on: a nominal episode
             self._forced_step(retake)
 
     def _forced_step(self, view: View) -> None:
@@ -356,6 +357,8 @@ class InspectEnv(gym.Env):
         scan = acquire(self.assets.scene, T_object_camera, camera=self.camera, rng=noise_rng)
         self.camera_object_m = T_object_camera[:3, 3].tolist()
         self._voxels.add(scan.points)
+        if self._retaken is not None:
+            self._retaken.add(scan.points)
         self.scans += 1
         self.assets.coverage.update(T_object_camera)
 
@@ -428,19 +431,37 @@ class InspectEnv(gym.Env):
         self.last_step_time_s = 0.0
         self.camera_object_m: list[float] | None = None
         self._voxels = VoxelGrid(DEFAULT_VOXEL_M)
+        self._retaken: VoxelGrid | None = None
 
     def _observation(self) -> dict[str, np.ndarray]:
+        return self._encode(self.cloud(), self.steps, self.scans)
+
+    def _encode(self, cloud: np.ndarray, steps: int, scans: int) -> dict[str, np.ndarray]:
         return encode_observation(
-            self.cloud(),
+            cloud,
             self.assets.p_object_centre,
             self.config.n_points,
             self.np_random,
-            self.steps,
-            self.scans,
+            steps,
+            scans,
             self.config.max_steps,
             observation_yaw_deg(self.config.turntable, self.turntable_deg),
             voxel_m=None,
         )
+
+    def canonical_observation(self) -> dict[str, np.ndarray]:
+        """The observation of the nominal episode this one stands for (a survey start's teacher).
+
+        After a survey retake the part shows what a nominal part showed from the policy's first
+        view on, so the episode minus the survey's scan (and its step) is a nominal episode: a
+        policy trained on nominal parts acts well on this observation (docs/results.md). It
+        needs the survey's scan kept apart, which a stateless request cannot do: it is what a
+        policy that sees the whole cloud is distilled from (``agents.distill``). Without a
+        retake it is the observation itself.
+        """
+        if self._retaken is None:
+            return self._observation()
+        return self._encode(self._retaken.centroids(), self.steps - 1, self.scans - 1)
 
     def _info(self, reachable: bool, reason: str, new_pct: float) -> dict[str, Any]:
         return {
@@ -487,6 +508,7 @@ class InspectEnv(gym.Env):
                 )
             },
             "voxels": self._voxels,
+            "retaken": self._retaken,
             "covered": None if self._motor_index < 0 else self.assets.coverage.covered.copy(),
             "np_random": self._np_random,
         }
@@ -500,6 +522,7 @@ class InspectEnv(gym.Env):
         for key, value in state["episode"].items():
             setattr(self, key, value)
         self._voxels = copy.deepcopy(state["voxels"])  # copy.copy(env) must not share its sums
+        self._retaken = copy.deepcopy(state.get("retaken"))
 
 
 def _default_motor_dir() -> Path:

@@ -67,3 +67,25 @@ def test_the_yaw_noise_is_seeded(make):
         angles.append(info["turntable_deg"])
     assert angles[0] == angles[1] != angles[2]
     assert abs(wrap_deg(angles[0] - 270.0)) < 40.0
+
+
+def _nearest_mm(a, b):
+    from scipy.spatial import cKDTree
+
+    return 1000 * 0.2 * float(np.mean(cKDTree(b).query(a)[0]))  # observation units -> mm
+
+
+def test_the_canonical_observation_is_the_nominal_episode_without_the_survey(make):
+    env = make(survey=SURVEY)
+    u = env.unwrapped
+    nominal, _ = env.reset(seed=0, options={"motor_index": 0, "placement": NOMINAL})
+    same = u.canonical_observation()  # no retake: another sample of the observation's cloud
+    np.testing.assert_array_equal(same["progress"], nominal["progress"])
+    floor = _nearest_mm(same["cloud"], nominal["cloud"])  # two samples of one cloud
+    whole, _ = env.reset(seed=0, options={"motor_index": 0, "placement": Placement(200.0)})
+    canonical = u.canonical_observation()
+    np.testing.assert_allclose(canonical["progress"], nominal["progress"])
+    # the retake shows the turned part as the survey showed the nominal one (in the
+    # table-aligned frame); the whole cloud holds the survey's other side too
+    assert _nearest_mm(canonical["cloud"], nominal["cloud"]) < 1.3 * floor
+    assert _nearest_mm(whole["cloud"], nominal["cloud"]) > 3 * floor
