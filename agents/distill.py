@@ -41,6 +41,7 @@ from tqdm import tqdm
 from agents.cli_checks import HelpFormatter, add_version, check_output_dir, check_policy_zip
 from agents.env import make_env
 from agents.env.part_args import add_part_arguments, check_parts
+from agents.env.placement import NOMINAL
 from agents.policies.canonical import estimator_path
 from agents.policies.load import PolicyError, load_policy
 from agents.policies.yaw_estimator import load_yaw
@@ -57,14 +58,18 @@ def _mean_action(model: PPO, obs: dict[str, np.ndarray]) -> torch.Tensor:
 
 
 def _rollouts(
-    env: Any, teacher: PPO, student: PPO, driver: str, episodes: int, seed: int
-) -> tuple[list[dict[str, np.ndarray]], list[np.ndarray], list[tuple[int, bool]]]:
+    env: Any, teacher: PPO, student: PPO, driver: str, episodes: int, seed: int,
+    nominal_share: float,
+) -> tuple[list[dict[str, np.ndarray]], list[np.ndarray], list[tuple[int, bool]]]:  # fmt: skip
     """Episodes driven by ``driver`` ("teacher" or "student"), each state labelled by the
-    teacher: (whole-cloud observations, teacher actions, (scans, success) per episode)."""
+    teacher: (whole-cloud observations, teacher actions, (scans, success) per episode). A
+    ``nominal_share`` of them clamp the part nominally (seeded)."""
     observations, labels, outcomes = [], [], []
     u = env.unwrapped
+    nominal = np.random.default_rng(seed).random(episodes) < nominal_share
     for k in tqdm(range(episodes), desc=f"distil: {driver} drives", unit="ep"):
-        obs, info = env.reset(seed=seed + k)
+        options = {"placement": NOMINAL} if nominal[k] else None
+        obs, info = env.reset(seed=seed + k, options=options)
         done = False
         while not done:
             canonical = u.canonical_observation()
@@ -110,9 +115,14 @@ def _fit(student: PPO, observations: list[dict[str, np.ndarray]], labels: list[n
 
 def distill(
     teacher_path: Path, estimator: Path, env_kwargs: dict[str, Any], out: Path, *,
-    episodes: int, rounds: int, epochs: int, lr: float, seed: int,
+    episodes: int, rounds: int, epochs: int, lr: float, seed: int, nominal_share: float = 0.0,
 ) -> Path:  # fmt: skip
-    """Run the DAgger rounds and write the student as a survey-start policy (see the module)."""
+    """Run the DAgger rounds and write the student as a survey-start policy (see the module).
+
+    ``nominal_share``: the share of episodes with the part clamped nominally. The nominal
+    routine is finely tuned (a fourth view 15 deg off costs scans), and random yaws rarely
+    come close to it, so these keep the student on the teacher's nominal episodes.
+    """
     teacher_policy = load_policy(teacher_path)
     if teacher_policy.config.get("algo") != "ppo" or teacher_policy.survey is not None:
         raise PolicyError(f"{teacher_path}: the teacher must be a PPO policy, without a survey")
@@ -129,7 +139,7 @@ def distill(
         driver = "teacher" if r == 0 else "student"
         t0 = time.perf_counter()
         new_obs, new_labels, outcomes = _rollouts(env, teacher, student, driver, episodes,
-                                                  seed + 10_000 * r)  # fmt: skip
+                                                  seed + 10_000 * r, nominal_share)  # fmt: skip
         observations += new_obs
         labels += new_labels
         row: dict[str, Any] = {"round": r, "driver": driver, "states": len(labels),
@@ -149,7 +159,8 @@ def distill(
     path = out / f"{out.name}.zip"
     extra = {"distill": {"teacher": str(teacher_path), "estimator": str(estimator),
                          "episodes": episodes, "rounds": rounds, "epochs": epochs, "lr": lr,
-                         "seed": seed, "progress": rows}}  # fmt: skip
+                         "seed": seed, "nominal_share": nominal_share,
+                         "progress": rows}}  # fmt: skip
     write_policy(student, path, config, extra)
     for suffix in (".pt", ".json"):
         shutil.copyfile(estimator.with_suffix(suffix), estimator_path(path).with_suffix(suffix))
@@ -177,6 +188,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--placement", default="yaw", help="training clampings (agents.env.placement)")
     p.add_argument("--yaw-noise", type=float, default=10.0,
                    help="std [deg] of the retake's yaw error in training")  # fmt: skip
+    p.add_argument("--nominal-share", type=float, default=0.3,
+                   help="share of episodes with the part clamped nominally")  # fmt: skip
     p.add_argument("--seed", type=int, default=0, help="seed of episodes and fitting")
     return p
 
@@ -189,6 +202,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             parser.error(f"--{name} {getattr(args, name)} must be >= 1")
     if args.rounds < 0 or not args.lr > 0:
         parser.error("--rounds must be >= 0 and --lr > 0")
+    if not 0.0 <= args.nominal_share <= 1.0:
+        parser.error(f"--nominal-share {args.nominal_share} must be in 0..1")
     check_policy_zip(parser, "--teacher", args.teacher)
     try:
         load_yaw(args.estimator)
@@ -203,6 +218,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         path = distill(
             args.teacher, args.estimator, env_kwargs, args.out, episodes=args.episodes,
             rounds=args.rounds, epochs=args.epochs, lr=args.lr, seed=args.seed,
+            nominal_share=args.nominal_share,
         )  # fmt: skip
     except (PolicyError, ValueError) as exc:
         parser.error(str(exc))
