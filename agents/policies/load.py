@@ -198,6 +198,7 @@ class PolicyPlanner:
     def __init__(self, policy: LoadedPolicy) -> None:
         self.policy = policy
         self.name = policy.name
+        self._env: InspectEnv | None = None
 
     @classmethod
     def load(cls, path: str | Path, torch_threads: int = 1) -> PolicyPlanner:
@@ -223,6 +224,8 @@ class PolicyPlanner:
         survey = self.policy.survey
         if survey is not None:
             env = self._env
+            if env is None:
+                raise RuntimeError("a survey-start policy: call begin_episode() before act()")
             view = survey.view(obs, env.scans)
             if view is not None:
                 view = view._replace(turntable_deg=(env.turntable_deg + view.turntable_deg) % 360)
