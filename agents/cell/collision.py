@@ -277,18 +277,11 @@ class CollisionChecker:
     def _geometry_data(
         cm: CollisionModel, active: Callable[[int], bool], extra_m: float = 0.0
     ) -> pin.GeometryData:
-        """Geometry data with each pair's margin (+ ``extra_m``) and the ``active`` pairs on,
-        set by two matrix calls (a per-pair Python loop cost ~0.2 ms of each decision's body)."""
         gd = pin.GeometryData(cm.geom_model)
-        n = cm.geom_model.ngeoms
-        pairs = [(p.first, p.second) for p in cm.geom_model.collisionPairs]
-        first, second = np.array(pairs, dtype=int).T
-        lo, hi = np.minimum(first, second), np.maximum(first, second)  # the upper triangle
-        margins, on = np.zeros((n, n)), np.zeros((n, n), dtype=bool)
-        margins[lo, hi] = np.asarray(cm.margins) + extra_m
-        on[lo, hi] = [active(k) for k in range(len(pairs))]
-        gd.setSecurityMargins(cm.geom_model, margins, True, False)  # no distance upper bound
-        gd.setActiveCollisionPairs(cm.geom_model, on, True)
+        for k, (req, margin) in enumerate(zip(gd.collisionRequests, cm.margins, strict=True)):
+            req.security_margin = margin + extra_m
+            if not active(k):
+                gd.deactivateCollisionPair(k)
         return gd
 
     def _set(self, q: np.ndarray, turntable_rad: float) -> np.ndarray:
