@@ -104,3 +104,34 @@ def test_vpp_train_yaw_refuses_bad_arguments_in_one_line(tmp_path):
                              capture_output=True, text=True)  # fmt: skip
         assert run.returncode == 2, (args, run.stderr)
         assert "Traceback" not in run.stderr and run.stderr.strip().splitlines()[-1]
+
+
+@pytest.mark.parametrize("yaw", [90.0, 200.0])
+def test_the_shipped_survey_policy_retakes_a_turned_part_from_its_cloud(motor_dir, yaw):
+    """Its first view is the survey whatever the part (the cloud is empty); its second follows the
+    part: a retake with the table turned back by the yaw its estimator reads from the cloud for a
+    turned part (a held-out motor), the network's own view for the nominal one."""
+    from agents.env import make_env
+    from agents.env.placement import NOMINAL, Placement
+    from agents.policies import PolicyPlanner
+
+    planner = PolicyPlanner.load(POLICY_DIR / "ppo_survey_3t1r.zip")
+    env = make_env(**{**planner.env_kwargs(), "motors": str(motor_dir), "split": "all",
+                      "n_samples": 2000})  # fmt: skip
+    u = env.unwrapped
+    views = {}
+    for name, placement in (("nominal", NOMINAL), ("turned", Placement(yaw))):
+        obs, info = env.reset(seed=0, options={"motor_index": 0, "placement": placement})
+        planner.begin_episode(u, 0)
+        action = planner.act(obs, info)
+        first = u.mapper.to_view(action, u.ranges)
+        obs, _, _, _, info = env.step(action)
+        views[name] = (first, u.mapper.to_view(planner.act(obs, info), u.ranges))
+    env.close()
+    survey = SurveyStart(*SURVEY).view
+    for first, _ in views.values():
+        assert first[:3] == pytest.approx(survey[:3], abs=1e-3) and first.turntable_deg == 0.0
+    retake = views["turned"][1]
+    assert retake[:3] == pytest.approx(survey[:3], abs=1e-3)
+    assert abs((retake.turntable_deg + yaw + 180.0) % 360.0 - 180.0) < 25.0
+    assert views["nominal"][1][:3] != pytest.approx(survey[:3], abs=1e-3)
