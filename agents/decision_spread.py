@@ -91,7 +91,7 @@ def plot_decision_spread(records: Sequence[Any], path: str | Path, scans: int = 
     """
     agents = list(dict.fromkeys(r.agent for r in records))
     table = spread_table(records, scans)
-    fig = Figure(figsize=(3.3 * len(agents), 3.6), dpi=120)
+    fig = Figure(figsize=(3.3 * len(agents) + 1.6, 3.6), dpi=120)  # + the legend beside
     axes = fig.subplots(1, len(agents), squeeze=False)[0]
     for ax, agent in zip(axes, agents, strict=True):
         eps = [r for r in records if r.agent == agent]
