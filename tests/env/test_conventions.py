@@ -76,7 +76,8 @@ def test_the_registration_carries_the_episode_limit(make):
 
 
 def test_env_defaults_fit_the_shipped_policies():
-    for path in sorted(asset_path("policies").glob("*.json")):
+    for policy in sorted(asset_path("policies").glob("*.zip")):  # not the estimators' .yaw.json
+        path = policy.with_suffix(".json")
         trained = json.loads(path.read_text())["env"]
         for key in ("n_points", "binning", "turntable"):
             assert getattr(EnvConfig(), key) == trained[key], (path.name, key)
