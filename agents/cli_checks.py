@@ -17,8 +17,10 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 import tempfile
 import zipfile
+from collections.abc import Sequence
 from importlib import metadata
 from pathlib import Path
 
@@ -37,6 +39,7 @@ __all__ = [
     "check_output_file",
     "check_part_size",
     "check_policy_zip",
+    "command_args",
     "package_version",
 ]
 
@@ -53,6 +56,12 @@ def package_version() -> str:
         return metadata.version("motorvpp")
     except metadata.PackageNotFoundError:
         return "unknown"
+
+
+def command_args(argv: Sequence[str] | None) -> str:
+    """The arguments a command ran with, as one line for its "wrote ..." report and records
+    (``argv`` when called from Python, else the process's own)."""
+    return " ".join(sys.argv[1:] if argv is None else argv)
 
 
 def add_version(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:

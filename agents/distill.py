@@ -26,7 +26,6 @@ import argparse
 import csv
 import io
 import shutil
-import sys
 import time
 from collections.abc import Sequence
 from dataclasses import replace
@@ -38,7 +37,13 @@ import torch
 from stable_baselines3 import PPO
 from tqdm import tqdm
 
-from agents.cli_checks import HelpFormatter, add_version, check_output_dir, check_policy_zip
+from agents.cli_checks import (
+    HelpFormatter,
+    add_version,
+    check_output_dir,
+    check_policy_zip,
+    command_args,
+)
 from agents.env import make_env
 from agents.env.part_args import add_part_arguments, check_parts
 from agents.env.placement import NOMINAL
@@ -222,7 +227,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         )  # fmt: skip
     except (PolicyError, ValueError) as exc:
         parser.error(str(exc))
-    command = " ".join(sys.argv[1:] if argv is None else argv)
+    command = command_args(argv)
     print(f"vpp-distill: wrote {path} ({command})")
     return 0
 

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
@@ -34,7 +33,13 @@ from agents.baselines import (
     RandomPlanner,
     SetCoverPlanner,
 )
-from agents.cli_checks import HelpFormatter, add_version, check_output_dir, check_policy_zip
+from agents.cli_checks import (
+    HelpFormatter,
+    add_version,
+    check_output_dir,
+    check_policy_zip,
+    command_args,
+)
 from agents.env.part_args import add_part_arguments, check_parts
 from agents.env.rewards import RewardInput
 from agents.eval_plots import plot_scans_needed
@@ -346,7 +351,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         records = evaluate(args.agent, env_kwargs, args.episodes, args.seed)
     rows = summarise(records)
     table = markdown_table(rows)
-    command = "vpp-eval " + " ".join(sys.argv[1:] if argv is None else argv)
+    command = "vpp-eval " + command_args(argv)
     atomic_write(
         args.out / "eval.json",
         json.dumps(
@@ -386,7 +391,7 @@ def _main_suite(
                            args.fixed_train, env_kwargs=env_kwargs, jobs=args.jobs)  # fmt: skip
     except SuiteError as exc:
         parser.error(str(exc))
-    command = "vpp-eval " + " ".join(sys.argv[1:] if argv is None else argv)
+    command = "vpp-eval " + command_args(argv)
     print(write_suite(result, args.out, command, CycleTimeModel.load()))
     return 0
 

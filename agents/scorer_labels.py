@@ -30,7 +30,6 @@ from __future__ import annotations
 import argparse
 import io
 import json
-import sys
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -39,7 +38,7 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from agents.cli_checks import HelpFormatter, add_version, check_output_dir
+from agents.cli_checks import HelpFormatter, add_version, check_output_dir, command_args
 from agents.env.inspect_env import EnvConfig
 from agents.env.placement import PLACEMENTS
 from agents.policies.candidates import CandidateViews
@@ -375,7 +374,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                           use_ray=ray_requested(args.ray))  # fmt: skip
     except RayUnavailableError as exc:
         parser.error(str(exc))
-    command = " ".join(sys.argv[1:] if argv is None else argv)
+    command = command_args(argv)
     print(f"vpp-label: {n} shards written to {args.out} ({command})")
     return 0
 

@@ -36,7 +36,6 @@ from __future__ import annotations
 import argparse
 import itertools
 import json
-import sys
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
@@ -45,7 +44,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from agents.cli_checks import HelpFormatter, add_version, check_output_dir
+from agents.cli_checks import HelpFormatter, add_version, check_output_dir, command_args
 from agents.training_eval import EvalScore
 from motorgen.export import atomic_write
 from motorgen.ray_cluster import RayUnavailableError, init_ray
@@ -294,7 +293,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except RayUnavailableError as exc:
         parser.error(str(exc))
     print((args.out / "summary.md").read_text(), end="")
-    command = " ".join(sys.argv[1:] if argv is None else argv)
+    command = command_args(argv)
     print(f"vpp-sweep: {len(rows)} configurations ({command})")
     return 0
 

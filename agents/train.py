@@ -16,7 +16,6 @@ from __future__ import annotations
 import argparse
 import io
 import json
-import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, replace
@@ -29,7 +28,13 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import HParam, configure
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
-from agents.cli_checks import HelpFormatter, add_version, check_output_dir, check_policy_zip
+from agents.cli_checks import (
+    HelpFormatter,
+    add_version,
+    check_output_dir,
+    check_policy_zip,
+    command_args,
+)
 from agents.env import ENV_ID
 from agents.env.inspect_env import CEILINGS, EnvConfig
 from agents.env.part_args import add_part_arguments, check_parts
@@ -454,7 +459,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         final = train(config, args.out, resume=args.resume)
     except ValueError as exc:  # a policy to start from that does not fit this run
         parser.error(str(exc))
-    print(f"vpp-train: wrote {final} ({' '.join(sys.argv[1:] if argv is None else argv)})")
+    print(f"vpp-train: wrote {final} ({command_args(argv)})")
     return 0
 
 

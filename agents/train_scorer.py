@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 import csv
 import io
-import sys
 import time
 import zlib
 from collections.abc import Sequence
@@ -28,7 +27,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from agents.cli_checks import HelpFormatter, add_version, check_output_dir
+from agents.cli_checks import HelpFormatter, add_version, check_output_dir, command_args
 from agents.policies.candidates import CandidateViews
 from agents.policies.scorer import GAIN_SCALE, SCORE_MODES, ScorerConfig, ScorerNet, save_scorer
 from motorgen.export import atomic_write
@@ -258,7 +257,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                             listwise=args.listwise)  # fmt: skip
     except (FileNotFoundError, LabelSetError) as exc:
         parser.error(str(exc))
-    command = " ".join(sys.argv[1:] if argv is None else argv)
+    command = command_args(argv)
     print(f"vpp-train-scorer: wrote {path} ({command})")
     return 0
 

@@ -14,7 +14,6 @@ kept. Writes ``<out>/yaw.pt`` + ``yaw.json`` (config, data, validation figures) 
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -25,7 +24,7 @@ import torch
 from tqdm import tqdm
 
 from agents.cell import Cell
-from agents.cli_checks import HelpFormatter, add_version, check_output_dir
+from agents.cli_checks import HelpFormatter, add_version, check_output_dir, command_args
 from agents.env.actions import T_base_camera
 from agents.env.motor_assets import MotorAssets
 from agents.env.motors import UNITS_TO_M, MotorSet, MotorSetError
@@ -247,7 +246,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "validation": figures,
     }  # fmt: skip
     save_yaw(net, args.out / "yaw.pt", extra)
-    command = " ".join(sys.argv[1:] if argv is None else argv)
+    command = command_args(argv)
     print(f"vpp-train-yaw: wrote {args.out / 'yaw.pt'} ({command})")
     return 0
 
