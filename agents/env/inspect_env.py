@@ -286,7 +286,8 @@ class InspectEnv(gym.Env):
         turn = survey.retake_turn_deg(yaw, lying=self.placement.pose == "side")
         if turn is None:
             return
-        retake = survey.view._replace(turntable_deg=float((self.turntable_deg + turn) % 360.0))
+        retake = absolute_view(survey.view._replace(turntable_deg=turn), "relative",
+                               self.turntable_deg)  # fmt: skip
         if self.can_take(retake):
             self._retaken = VoxelGrid(DEFAULT_VOXEL_M)  # from the retake on: a nominal episode
             self._forced_step(retake)

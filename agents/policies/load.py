@@ -22,6 +22,7 @@ import torch
 from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.base_class import BaseAlgorithm
 
+from agents.env.actions import absolute_view
 from motorgen.card import sha256_file
 
 if TYPE_CHECKING:
@@ -228,7 +229,7 @@ class PolicyPlanner:
                 raise RuntimeError("a survey-start policy: call begin_episode() before act()")
             view = survey.view(obs, env.scans)
             if view is not None:
-                view = view._replace(turntable_deg=(env.turntable_deg + view.turntable_deg) % 360)
+                view = absolute_view(view, "relative", env.turntable_deg)
                 if env.can_take(view):
                     return env.action_for(view)
         return self.policy.act(obs)
