@@ -23,8 +23,6 @@ a survey-start policy ``vpp-eval --agent`` and the service load as any other, an
 from __future__ import annotations
 
 import argparse
-import csv
-import io
 import shutil
 import time
 from collections.abc import Sequence
@@ -51,7 +49,7 @@ from agents.policies.canonical import estimator_path
 from agents.policies.load import PolicyError, load_policy
 from agents.policies.yaw_estimator import load_yaw
 from agents.train import TrainConfig, write_policy
-from motorgen.export import atomic_write
+from motorgen.export import atomic_write_csv
 
 __all__ = ["distill", "main"]
 
@@ -169,11 +167,7 @@ def distill(
     write_policy(student, path, config, extra)
     for suffix in (".pt", ".json"):
         shutil.copyfile(estimator.with_suffix(suffix), estimator_path(path).with_suffix(suffix))
-    buffer = io.StringIO()
-    writer = csv.DictWriter(buffer, fieldnames=sorted({k for row in rows for k in row}))
-    writer.writeheader()
-    writer.writerows(rows)
-    atomic_write(out / "progress.csv", buffer.getvalue().encode())
+    atomic_write_csv(out / "progress.csv", rows)
     return path
 
 

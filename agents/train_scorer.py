@@ -16,8 +16,6 @@ states) and writes ``<out>/scorer.pt`` + ``scorer.json`` and ``progress.csv``.
 from __future__ import annotations
 
 import argparse
-import csv
-import io
 import time
 import zlib
 from collections.abc import Sequence
@@ -30,7 +28,7 @@ import torch
 from agents.cli_checks import HelpFormatter, add_version, check_output_dir, command_args
 from agents.policies.candidates import CandidateViews
 from agents.policies.scorer import GAIN_SCALE, SCORE_MODES, ScorerConfig, ScorerNet, save_scorer
-from motorgen.export import atomic_write
+from motorgen.export import atomic_write_csv
 
 __all__ = ["LabelSet", "load_labels", "main", "train_scorer", "turned"]
 
@@ -210,11 +208,7 @@ def train_scorer(
                      "train_states": len(train_set), "val_states": len(val_set),
                      "labels": str(labels), "listwise": listwise}  # fmt: skip
             save_scorer(net, out / "scorer.pt", extra)
-    text = io.StringIO()
-    writer = csv.DictWriter(text, fieldnames=list(rows[0]))
-    writer.writeheader()
-    writer.writerows(rows)
-    atomic_write(out / "progress.csv", text.getvalue().encode())
+    atomic_write_csv(out / "progress.csv", rows)
     return out / "scorer.pt"
 
 

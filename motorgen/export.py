@@ -15,6 +15,7 @@ leaves a half-written file under a final name.
 
 from __future__ import annotations
 
+import csv
 import io
 import json
 import os
@@ -88,6 +89,17 @@ def atomic_write(path: Path, data: bytes) -> None:
     replaces, or 0666 less the umask for a new one.
     """
     _replace_atomically(path, data, ".tmp")
+
+
+def atomic_write_csv(path: Path, rows: Iterable[Mapping[str, Any]]) -> None:
+    """Rows of dicts as a CSV file (``atomic_write``); the columns are every key, in the order
+    first seen, so a row may lack some (an empty cell)."""
+    rows = list(rows)
+    text = io.StringIO()
+    writer = csv.DictWriter(text, fieldnames=list(dict.fromkeys(k for row in rows for k in row)))
+    writer.writeheader()
+    writer.writerows(rows)
+    atomic_write(path, text.getvalue().encode())
 
 
 def write_dataset_file(path: Path, data: bytes) -> None:
