@@ -7,13 +7,14 @@ A JSON body takes no query parameters (one given is a 422: it would be silently 
 
 The body is read only after the request was admitted (``Runtime.admission``: an overloaded
 process refuses at once with 503 and ``Retry-After`` instead of queueing without bound) and is
-parsed on a worker thread, never on the event loop. An answer given while more requests of this
-process wait for a cell than it has cells closes its connection (``Connection: close``): a client
-that keeps its connection alive stays with one worker, and eight such clients split 7 : 1 over
-two workers leave one core idle; reconnecting lets another worker take the next request. Closing
-at any wait instead spreads every request at random and lengthens the tail (docs/service.md,
-"Keep-alive and two workers"). The sessions' scans (``routes.sessions``) go through the same
-steps (``admitted_station``, ``record_decision``).
+parsed on the worker thread that then decides, never on the event loop. An answer given while
+more requests of this process wait for a cell than it has cells closes its connection
+(``Connection: close``): a client that keeps its connection alive stays with one worker, and
+eight such clients split 7 : 1 over two workers leave one core idle; reconnecting lets another
+worker take the next request. Closing at any wait instead spreads every request at random and
+lengthens the tail (docs/service.md, "Keep-alive and two workers"). The sessions' scans
+(``routes.sessions``) go through the same steps (``admitted_body``, ``parse_station``,
+``record_decision``).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from __future__ import annotations
 import time
 from collections.abc import AsyncIterator, Callable, Mapping
 from contextlib import asynccontextmanager
+from itertools import chain
 from typing import Any, NamedTuple, TypeVar
 
 import numpy as np
@@ -44,14 +46,10 @@ from vppservice.errors import ServiceError, UnsupportedMediaError
 from vppservice.ply import read_ply_points
 from vppservice.runtime import Runtime
 from vppservice.schemas import (
-    CameraPose,
-    CloudOut,
     ErrorResponse,
-    JointPath,
     NextViewRequest,
     NextViewResponse,
     StationState,
-    ViewOut,
 )
 from vppservice.trajectory import joint_trajectory
 
@@ -59,9 +57,11 @@ __all__ = [
     "ERROR_RESPONSES",
     "OPENAPI_BODY",
     "ParsedRequest",
-    "admitted_station",
+    "ReceivedBody",
+    "admitted_body",
     "decision_fields",
     "normalise",
+    "parse_station",
     "record_decision",
     "router",
     "ur_joints",
@@ -122,7 +122,8 @@ def _from_json(
     n, max_points = len(request.points), runtime.settings.max_points
     if n > max_points:
         raise _invalid(("body", "points"), f"at most {max_points} points, got {n}")
-    points = np.asarray(request.points, dtype=np.float64).reshape(-1, 3)
+    # One flat pass over the validated tuples: half of np.asarray's time on 2048 points.
+    points = np.fromiter(chain.from_iterable(request.points), np.float64, 3 * n).reshape(-1, 3)
     return request.model_copy(update={"points": []}), points
 
 
@@ -151,14 +152,26 @@ _PARSERS: dict[str, Callable[..., tuple[StationState, np.ndarray]]] = {
 }
 
 
-@asynccontextmanager
-async def admitted_station(
-    request: Request, runtime: Runtime, model: type[Model]
-) -> AsyncIterator[ParsedRequest]:
-    """Admit the request, then its fields and cloud from a JSON or a PLY body.
+class ReceivedBody(NamedTuple):
+    """An admitted request's body, read, not yet parsed.
 
-    The place in ``runtime.admission`` is held for the whole ``async with`` block (the decision
-    goes inside it); the body is parsed on a worker thread (``model`` validates both kinds).
+    Attributes:
+        body: the raw body.
+        parser: ``_from_json`` or ``_from_ply``, by the request's Content-Type.
+        receive_ms: time to receive the body [ms] (its upload, as the server sees it).
+    """
+
+    body: bytes
+    parser: Callable[..., tuple[StationState, np.ndarray]]
+    receive_ms: float
+
+
+@asynccontextmanager
+async def admitted_body(request: Request, runtime: Runtime) -> AsyncIterator[ReceivedBody]:
+    """Admit the request, then read its JSON or PLY body (``parse_station`` parses it).
+
+    The place in ``runtime.admission`` is held for the whole ``async with`` block (parsing and
+    the decision go inside it, on one worker thread).
     """
     media = request.headers.get("content-type", "application/json").split(";")[0].strip().lower()
     parser = _PARSERS.get(media)
@@ -169,16 +182,27 @@ async def admitted_station(
     with runtime.admission.enter():
         t0 = time.perf_counter()
         body = await request.body()
-        t1 = time.perf_counter()
-        fields, points = await run_in_threadpool(parser, body, request.query_params, runtime, model)
-        where = "body" if parser is _from_json else "query"
-        t2 = time.perf_counter()
-        request.state.decision = {"points": len(points), "parse_ms": round(1e3 * (t2 - t1), 2)}
-        yield ParsedRequest(fields, points, where, 1e3 * (t1 - t0), 1e3 * (t2 - t1))
+        yield ReceivedBody(body, parser, 1e3 * (time.perf_counter() - t0))
         # More requests wait for a cell here than it has cells: the answer asks the client to
         # reconnect (``RequestContext``), so its next request goes to whichever worker accepts.
         waiting = runtime.admission.active - runtime.cells.size
         request.state.reconnect = waiting > runtime.cells.size
+
+
+def parse_station(
+    request: Request, received: ReceivedBody, runtime: Runtime, model: type[Model]
+) -> ParsedRequest:
+    """The request's fields and cloud (``model`` validates both kinds of body).
+
+    Called on the worker thread that then decides: one hand-over from the event loop per
+    request instead of two (each ~1 ms on this 2-core VM, measured in the service).
+    """
+    t0 = time.perf_counter()
+    fields, points = received.parser(received.body, request.query_params, runtime, model)
+    parse_ms = 1e3 * (time.perf_counter() - t0)
+    request.state.decision = {"points": len(points), "parse_ms": round(parse_ms, 2)}
+    where = "body" if received.parser is _from_json else "query"
+    return ParsedRequest(fields, points, where, received.receive_ms, parse_ms)
 
 
 def record_decision(request: Request, decision: Decision, timings_ms: Mapping[str, float]) -> None:
@@ -228,47 +252,57 @@ def normalise(
 def decision_fields(
     decision: Decision, report: CloudReport, joint_names: list[str] | None, extra_ms: dict
 ) -> dict[str, Any]:
-    """The fields of ``NextViewResponse`` for a decision (a session's answer adds its own)."""
+    """The fields of ``NextViewResponse`` for a decision (a session's answer adds its own), as
+    plain JSON values: the route validates the whole answer once (``vppservice.trajectory``)."""
     T = decision.T_base_camera
     view = decision.view
     return {
-        "camera_pose": CameraPose(
-            position=T[:3, 3].tolist(),
-            quaternion_xyzw=Rotation.from_matrix(T[:3, :3]).as_quat().tolist(),
-        ),
+        "camera_pose": {
+            "position": T[:3, 3].tolist(),
+            "quaternion_xyzw": Rotation.from_matrix(T[:3, :3]).as_quat().tolist(),
+        },
         "turntable_deg": decision.turntable_deg,
         "joint_target": decision.q_target.tolist(),
-        "joint_path": JointPath(t=decision.t.tolist(), q=decision.q_path.tolist()),
+        "joint_path": {"t": decision.t.tolist(), "q": decision.q_path.tolist()},
         "duration_s": decision.duration_s,
         "fallback_used": decision.fallback_used,
         "policy": decision.policy,
         "action_type": decision.action_type,
-        "view": ViewOut(
-            phi_deg=view.phi_deg,
-            theta_deg=view.theta_deg,
-            r_m=view.r_m,
-            alpha_deg=view.alpha_deg,
-            beta_deg=view.beta_deg,
-        ),
+        "view": {
+            "phi_deg": view.phi_deg,
+            "theta_deg": view.theta_deg,
+            "r_m": view.r_m,
+            "alpha_deg": view.alpha_deg,
+            "beta_deg": view.beta_deg,
+        },
         "candidates_tried": decision.candidates_tried,
         "timings_ms": {**decision.timings_ms, **extra_ms},
-        "cloud": CloudOut(**report._asdict()),
+        "cloud": report._asdict(),
         "trajectory": joint_trajectory(decision.t, decision.q_path, joint_names),
     }
 
 
-def _decide(
-    runtime: Runtime, parsed: ParsedRequest, q: np.ndarray
-) -> tuple[Decision, CloudReport, float]:
+def _answer(
+    request: Request, runtime: Runtime, received: ReceivedBody
+) -> tuple[Decision, NextViewResponse]:
+    parsed = parse_station(request, received, runtime, NextViewRequest)
+    q = ur_joints(parsed, runtime)
     t0 = time.perf_counter()
     cloud = normalise(parsed, q, runtime, runtime.settings.max_points)
     cloud_ms = 1e3 * (time.perf_counter() - t0)
     fields: NextViewRequest = parsed.fields  # type: ignore[assignment]
-    decision = runtime.decide(
-        cloud.points_object, "object", q, fields.turntable_deg, fields.scans_done,
-        fields.policy, fields.action_type,
-    )  # fmt: skip
-    return decision, cloud.report, cloud_ms
+    try:
+        decision = runtime.decide(
+            cloud.points_object, "object", q, fields.turntable_deg, fields.scans_done,
+            fields.policy, fields.action_type,
+        )  # fmt: skip
+    except UnknownPolicyError as exc:
+        raise _invalid((parsed.where, "policy"), str(exc)) from None
+    except PolicyMismatchError as exc:
+        raise _invalid((parsed.where, "action_type"), str(exc)) from None
+    extra = {"receive": parsed.receive_ms, "parse": parsed.parse_ms, "cloud": cloud_ms}
+    answer = decision_fields(decision, cloud.report, fields.joint_names, extra)
+    return decision, NextViewResponse.model_validate(answer)
 
 
 def _query_parameter(name: str, schema: dict[str, Any], description: str) -> dict[str, Any]:
@@ -329,15 +363,7 @@ ERROR_RESPONSES = {
 async def next_view(request: Request) -> NextViewResponse:
     """Decide the next view from the cloud and the station's state."""
     runtime: Runtime = request.app.state.loader.get()
-    async with admitted_station(request, runtime, NextViewRequest) as parsed:
-        q = ur_joints(parsed, runtime)
-        try:
-            decision, report, cloud_ms = await run_in_threadpool(_decide, runtime, parsed, q)
-        except UnknownPolicyError as exc:
-            raise _invalid((parsed.where, "policy"), str(exc)) from None
-        except PolicyMismatchError as exc:
-            raise _invalid((parsed.where, "action_type"), str(exc)) from None
-    extra = {"receive": parsed.receive_ms, "parse": parsed.parse_ms, "cloud": cloud_ms}
-    record_decision(request, decision, {**decision.timings_ms, **extra})
-    fields: NextViewRequest = parsed.fields  # type: ignore[assignment]
-    return NextViewResponse(**decision_fields(decision, report, fields.joint_names, extra))
+    async with admitted_body(request, runtime) as received:
+        decision, answer = await run_in_threadpool(_answer, request, runtime, received)
+    record_decision(request, decision, answer.timings_ms)
+    return answer

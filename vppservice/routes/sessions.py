@@ -8,8 +8,8 @@ and history, ``DELETE`` ends it. A scan whose decision is refused (409, 422) is 
 controller may send it again. The store is ``settings.session_store`` (``vppservice.sessions``).
 
 A scan is admitted, parsed off the event loop, counted in the metrics and logged as one JSON line
-exactly as ``POST /next-view`` is (``routes.next_view.admitted_station``, ``record_decision``);
-every error is an ``ErrorResponse`` with the request id.
+exactly as ``POST /next-view`` is (``routes.next_view.admitted_body``, ``parse_station``,
+``record_decision``); every error is an ``ErrorResponse`` with the request id.
 """
 
 from __future__ import annotations
@@ -17,7 +17,6 @@ from __future__ import annotations
 import sys
 import threading
 import time
-from typing import Any
 
 from fastapi import APIRouter, Query, Request, Response
 from fastapi.exceptions import RequestValidationError
@@ -28,10 +27,11 @@ from agents.nextview import Decision, PolicyMismatchError, UnknownPolicyError
 from vppservice.routes.next_view import (
     ERROR_RESPONSES,
     OPENAPI_BODY,
-    ParsedRequest,
-    admitted_station,
+    ReceivedBody,
+    admitted_body,
     decision_fields,
     normalise,
+    parse_station,
     record_decision,
     ur_joints,
 )
@@ -146,8 +146,11 @@ async def create_session(request: Request) -> SessionOut:
 
 
 def _scan(
-    runtime: Runtime, store: SessionStore, session_id: str, parsed: ParsedRequest, q: Any
-) -> tuple[Decision, ScanResponse]:
+    request: Request, runtime: Runtime, store: SessionStore, session_id: str,
+    received: ReceivedBody,
+) -> tuple[Decision, ScanResponse]:  # fmt: skip
+    parsed = parse_station(request, received, runtime, ScanRequest)
+    q = ur_joints(parsed, runtime)
     t0 = time.perf_counter()
     # No downsampling here: the session's voxel grid is the downsampling.
     cloud = normalise(parsed, q, runtime, max_points=sys.maxsize)
@@ -172,12 +175,11 @@ def _scan(
         )
         session.history.append(record.model_dump())
     extra = {"receive": parsed.receive_ms, "parse": parsed.parse_ms, "cloud": cloud_ms}
-    return decision, ScanResponse(
-        **decision_fields(decision, cloud.report, fields.joint_names, extra),
-        session_id=session.session_id,
-        scans_done=session.scans_done,
-        voxels=len(session.voxels),
-    )
+    answer = decision_fields(decision, cloud.report, fields.joint_names, extra)
+    return decision, ScanResponse.model_validate(
+        answer | {"session_id": session.session_id, "scans_done": session.scans_done,
+                  "voxels": len(session.voxels)}
+    )  # fmt: skip
 
 
 @router.post(
@@ -191,10 +193,9 @@ async def add_scan(session_id: str, request: Request) -> ScanResponse:
     """The session's next view after this scan (JSON or PLY body, as for ``/next-view``)."""
     runtime: Runtime = request.app.state.loader.get()
     store = _store(request)
-    async with admitted_station(request, runtime, ScanRequest) as parsed:
-        q = ur_joints(parsed, runtime)
+    async with admitted_body(request, runtime) as received:
         try:
-            answer = await run_in_threadpool(_scan, runtime, store, session_id, parsed, q)
+            answer = await run_in_threadpool(_scan, request, runtime, store, session_id, received)
         except (UnknownPolicyError, PolicyMismatchError) as exc:
             # The session's policy went away (another policy folder): the session cannot go on.
             raise RequestValidationError(
