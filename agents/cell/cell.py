@@ -11,7 +11,12 @@ import numpy as np
 import pinocchio as pin
 import trimesh
 
-from agents.cell.collision import CollisionChecker, build_collision, fixture_mesh_turntable
+from agents.cell.collision import (
+    CollisionChecker,
+    WristPairs,
+    build_collision,
+    fixture_mesh_turntable,
+)
 from agents.cell.config import DEFAULT_YAML, CellConfig, load_config
 from agents.cell.errors import CellInputError
 from agents.cell.ik import expand_periodic, ik_closed_form, ik_rows, nearest_first
@@ -116,6 +121,11 @@ class Cell:
         self.motion_radii = motion_radii(self._kin.model, self._robot)
         # the dense check's bounds (all bodies, and the wrist's pairs): the same for every object
         self._motion_bound = motion_bound(self.motion_radii, self._robot)
+        self._wrist = WristPairs(
+            self._kin,
+            build_collision(self._kin, config, self._robot, None, self._motion_bound),
+            config.planner.wrist_coarse_margin_m,
+        )
         self._walls = JointWalls(config.planner.joint_walls_deg, self.lower, self.upper)
         self._planner = JointPlanner(
             self.lower, self.upper, self._free_at_angle, self._path_free_at_angle, config.planner
@@ -169,7 +179,7 @@ class Cell:
             self._kin, self.config, self._robot, body, self._motion_bound
         )
         self._checker = CollisionChecker(
-            self._kin, self._collision, self.config.planner.coarse_margin_m
+            self._kin, self._collision, self.config.planner.coarse_margin_m, self._wrist
         )
 
     def fixture_mesh_object(self) -> trimesh.Trimesh:

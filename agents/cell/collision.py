@@ -228,11 +228,91 @@ def build_collision(
 _BroadPhase = pin.BroadPhaseManager_DynamicAABBTreeCollisionManager
 
 
+def _geometry_data(
+    cm: CollisionModel, active: Callable[[int], bool], extra_m: float = 0.0
+) -> pin.GeometryData:
+    gd = pin.GeometryData(cm.geom_model)
+    for k, (req, margin) in enumerate(zip(gd.collisionRequests, cm.margins, strict=True)):
+        req.security_margin = margin + extra_m
+        if not active(k):
+            gd.deactivateCollisionPair(k)
+    return gd
+
+
+def _two_pass(
+    q_path: np.ndarray, radii: np.ndarray, slack_m: float, coarse_m: float,
+    near: Callable[[np.ndarray], bool], hits: Callable[[np.ndarray], bool],
+) -> bool:  # fmt: skip
+    """True if the straight joint segments between the rows of ``q_path`` [rad] keep a set of
+    pairs beyond their margin minus ``slack_m`` [m], points moving by at most ``radii``
+    (resolution.py) [m/rad].
+
+    Samples 2 (slack_m + coarse_m) apart that keep every pair beyond its margin plus coarse_m
+    (``near`` False) settle the piece between them: each of its points lies within
+    slack_m + coarse_m of one of them. A piece with an end that does not is checked at its fine
+    samples, 2 slack_m apart, each at the margins (``hits``). Far from contact, most of a move,
+    that asks (slack_m + coarse_m) / slack_m times fewer configurations.
+    """
+    coarse = densify(q_path, radii, 2.0 * (slack_m + coarse_m))
+    clear_before = not near(coarse[0])
+    if len(coarse) == 1:
+        return clear_before or not hits(coarse[0])
+    for k in range(1, len(coarse)):
+        clear = not near(coarse[k])
+        if not (clear_before and clear):
+            fine = densify(coarse[k - 1 : k + 1], radii, 2.0 * slack_m)
+            # the piece's first sample is settled (clear, or the last piece's fine end)
+            # unless it starts the path
+            first = 0 if k == 1 and not clear_before else 1
+            if any(hits(q) for q in fine[first:]):
+                return False
+        clear_before = clear
+    return True
+
+
+class WristPairs:
+    """The wrist's own pairs (``MotionBound.wrist_pairs``: forearm, wrist links, scanner) on
+    data of their own, at their margins and at their margins plus the wrist's coarse margin.
+
+    They involve neither the station nor the object, so a cell builds this once from its
+    object-free collision model, not at every clamping: a service decision builds its
+    collision data from the cloud at every request, and these were two of its five.
+    """
+
+    def __init__(self, kin: Kinematics, cm: CollisionModel, coarse_margin_m: float) -> None:
+        self._model = kin.model
+        self._data = kin.model.createData()
+        self._gm = cm.geom_model
+        self.coarse_margin_m = coarse_margin_m
+        self._gd = _geometry_data(cm, lambda k: k in cm.wrist)
+        self._gd_coarse = _geometry_data(cm, lambda k: k in cm.wrist, coarse_margin_m)
+        self._fine = _BroadPhase(self._model, self._gm, self._gd)
+        self._coarse = _BroadPhase(self._model, self._gm, self._gd_coarse)
+        self._q = np.zeros(kin.model.nq)
+
+    def path_is_free(
+        self, q_path: np.ndarray, radii: np.ndarray, turntable_rad: float, slack_m: float
+    ) -> bool:
+        """The wrist's half of ``CollisionChecker.path_is_free`` (``radii``: their bound)."""
+        return _two_pass(
+            q_path, radii, slack_m, self.coarse_margin_m,
+            lambda q: self._hit(self._coarse, q, turntable_rad),
+            lambda q: self._hit(self._fine, q, turntable_rad),
+        )  # fmt: skip
+
+    def _hit(self, broad: _BroadPhase, q: np.ndarray, turntable_rad: float) -> bool:
+        self._q[:6] = q
+        self._q[6] = turntable_rad
+        return pin.computeCollisions(self._model, self._data, broad, self._q, True)
+
+
 class CollisionChecker:
     """Per-instance data for fast validity and clearance queries on one CollisionModel."""
 
-    def __init__(self, kin: Kinematics, cm: CollisionModel, coarse_margin_m: float) -> None:
-        """Create pinocchio and coal data for kin and cm.
+    def __init__(
+        self, kin: Kinematics, cm: CollisionModel, coarse_margin_m: float, wrist: WristPairs
+    ) -> None:
+        """Create pinocchio and coal data for kin and cm (the wrist's pairs: ``wrist``).
 
         Validity is answered without reading pair results in Python (~4 us a pair): every
         pair, stopping at the first contact (the one pass a free configuration needs); then,
@@ -241,48 +321,34 @@ class CollisionChecker:
         mesh (a cloud's hull has no second stage: its data is not built). The first two passes
         go through coal's dynamic AABB tree (pinocchio's broad phase, which grows each box by
         its pair's margin): it skips the far pairs and halves a free configuration's check
-        (bench/cell_bench.py); tests/cell check it against the pair-by-pair answer. Two more
-        answer the dense path check (`path_is_free`): the wrist's pairs alone, and every other
-        pair asked to keep ``coarse_margin_m`` [m] more than its margin.
+        (bench/cell_bench.py); tests/cell check it against the pair-by-pair answer. The dense
+        path check (`path_is_free`) asks ``wrist`` for the wrist's pairs, and one more pass
+        here for every other pair, asked to keep ``coarse_margin_m`` [m] more than its margin.
         """
         self._model = kin.model
         self._data = kin.model.createData()
         self._gm = cm.geom_model
         exact = set(cm.exact_of.values())
         self._exact_of = cm.exact_of
-        self._gd = self._geometry_data(cm, lambda k: k not in exact)
+        self._gd = _geometry_data(cm, lambda k: k not in exact)
         self._broad = _BroadPhase(self._model, self._gm, self._gd)
         if cm.exact_of:
-            self._gd_box = self._geometry_data(cm, lambda k: k in cm.exact_of)
+            self._gd_box = _geometry_data(cm, lambda k: k in cm.exact_of)
             self._broad_robot = _BroadPhase(
                 self._model,
                 self._gm,
-                self._geometry_data(cm, lambda k: k not in exact and k not in cm.exact_of),
+                _geometry_data(cm, lambda k: k not in exact and k not in cm.exact_of),
             )
-        wrist = cm.wrist
-        self._broad_wrist = _BroadPhase(
-            self._model, self._gm, self._geometry_data(cm, lambda k: k in wrist)
-        )
+        self._wrist = wrist
         self._coarse_m = coarse_margin_m
-        self._gd_coarse = self._geometry_data(
-            cm, lambda k: k not in exact and k not in wrist, coarse_margin_m
+        self._gd_coarse = _geometry_data(
+            cm, lambda k: k not in exact and k not in cm.wrist, coarse_margin_m
         )
         self._broad_coarse = _BroadPhase(self._model, self._gm, self._gd_coarse)
         self._active = [k for k in range(len(cm.margins)) if k not in exact]
         self._bound = cm.bound
         self._groups = cm.groups
         self._q = np.zeros(kin.model.nq)
-
-    @staticmethod
-    def _geometry_data(
-        cm: CollisionModel, active: Callable[[int], bool], extra_m: float = 0.0
-    ) -> pin.GeometryData:
-        gd = pin.GeometryData(cm.geom_model)
-        for k, (req, margin) in enumerate(zip(gd.collisionRequests, cm.margins, strict=True)):
-            req.security_margin = margin + extra_m
-            if not active(k):
-                gd.deactivateCollisionPair(k)
-        return gd
 
     def _set(self, q: np.ndarray, turntable_rad: float) -> np.ndarray:
         self._q[:6] = q
@@ -317,34 +383,20 @@ class CollisionChecker:
     def path_is_free(self, q_path: np.ndarray, turntable_rad: float, slack_m: float) -> bool:
         """Dense check of a joint path (straight joint-space segments between the rows [rad]):
         True only if no pair comes closer than its margin minus slack_m [m] anywhere on it
-        (resolution.py), in two passes that give that guarantee with fewer configurations.
+        (resolution.py), in two halves, each in two passes (``_two_pass``) that give that
+        guarantee with fewer configurations.
 
-        The wrist's pairs: at the samples of `densify` at 2 slack_m under their own bound.
-        Every other pair: samples 2 (slack_m + c) apart under the whole arm's bound, each
-        asked to keep every pair beyond its margin plus c (the coarse margin). A piece between
-        two such samples stays beyond margin - slack_m, as each of its points lies within
-        slack_m + c of one of them; only a piece with an end that fails is checked at its fine
-        samples (2 slack_m apart, every pair at its margin, as `collides`). Far from contact,
-        most of a move, that asks (slack_m + c) / slack_m times fewer configurations.
+        The wrist's pairs (``WristPairs``): under their own bound, coarse samples keeping the
+        wrist's coarse margin. Every other pair: under the whole arm's bound, coarse samples
+        keeping the coarse margin, a failing piece's fine samples checked as `collides` does.
         """
-        wrist = densify(q_path, self._bound.wrist, 2.0 * slack_m)
-        if any(self._hit(self._broad_wrist, q, turntable_rad) for q in wrist):
+        if not self._wrist.path_is_free(q_path, self._bound.wrist, turntable_rad, slack_m):
             return False
-        coarse = densify(q_path, self._bound.all, 2.0 * (slack_m + self._coarse_m))
-        clear_before = not self._hit(self._broad_coarse, coarse[0], turntable_rad)
-        if len(coarse) == 1:
-            return clear_before or not self.collides(coarse[0], turntable_rad)
-        for k in range(1, len(coarse)):
-            clear = not self._hit(self._broad_coarse, coarse[k], turntable_rad)
-            if not (clear_before and clear):
-                fine = densify(coarse[k - 1 : k + 1], self._bound.all, 2.0 * slack_m)
-                # the piece's first sample is settled (clear, or the last piece's fine end)
-                # unless it starts the path
-                first = 0 if k == 1 and not clear_before else 1
-                if any(self.collides(q, turntable_rad) for q in fine[first:]):
-                    return False
-            clear_before = clear
-        return True
+        return _two_pass(
+            q_path, self._bound.all, slack_m, self._coarse_m,
+            lambda q: self._hit(self._broad_coarse, q, turntable_rad),
+            lambda q: self.collides(q, turntable_rad),
+        )  # fmt: skip
 
     def _hit(self, broad: _BroadPhase, q: np.ndarray, turntable_rad: float) -> bool:
         """True if a pair of ``broad``'s data is within its margin at q [rad], angle [rad]."""

@@ -127,6 +127,9 @@ class PlannerConfig:
             geometry never touches.
         coarse_margin_m: extra margin of the dense check's coarse pass [m] (its samples are
             2 (check_slack_m + this) apart; agents/cell/collision.py `path_is_free`).
+        wrist_coarse_margin_m: the same for the wrist's own pairs, some of which are always
+            close (wrist 1-wrist 3: 21.5-24 mm in any configuration): under their clearance
+            beyond the link margin, or their coarse pass settles nothing (docs/cell.md).
         joint_walls_deg: (joint index, angle [deg]) values at which every configuration
             collides, so a path cannot cross them (their 360 deg equivalents too).
     """
@@ -137,6 +140,7 @@ class PlannerConfig:
     attempts: int
     check_slack_m: float
     coarse_margin_m: float
+    wrist_coarse_margin_m: float
     sample_dt_s: float
     joint_walls_deg: tuple[tuple[int, float], ...]
 
@@ -333,6 +337,7 @@ def load_config(path: str | Path = DEFAULT_YAML) -> CellConfig:
             attempts=int(_positive(planner, "attempts", "planner")),
             check_slack_m=_positive(planner, "check_slack_m", "planner"),
             coarse_margin_m=_non_negative(planner, "coarse_margin_m", "planner"),
+            wrist_coarse_margin_m=_non_negative(planner, "wrist_coarse_margin_m", "planner"),
             sample_dt_s=_positive(planner, "sample_dt_s", "planner"),
             joint_walls_deg=_joint_walls(planner),
         ),

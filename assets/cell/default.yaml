@@ -90,6 +90,9 @@ planner:
   # Its coarse pass: samples 2 (slack + this) apart keep every pair but the wrist's beyond its
   # margin plus this; a piece next to one that does not is checked at the fine spacing.
   coarse_margin_m: 0.040
+  # The same for the wrist's own pairs (forearm, wrist links, scanner; samples 2 (slack + this)
+  # apart under their bound): under wrist 1-wrist 3's 11.5-14 mm beyond the link margin.
+  wrist_coarse_margin_m: 0.010
   sample_dt_s: 0.02                      # output sampling of the timed trajectory
   # Joint values at which every configuration collides (a path cannot cross them): shoulder lift
   # 90 deg (and -270) points the upper arm straight down into the table for every pan angle;

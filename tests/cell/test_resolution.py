@@ -149,10 +149,19 @@ def test_a_straight_move_that_grazes_the_turntable_between_free_ends_is_rejected
     assert grazing >= 3
 
 
-def test_a_wrist_turn_that_swings_the_scanner_through_the_forearm_is_rejected(cell):
+@pytest.mark.parametrize("wrist_coarse_m", [None, 0.3])
+def test_a_wrist_turn_that_swings_the_scanner_through_the_forearm_is_rejected(wrist_coarse_m):
     """Wrist 1 turned from -130 to -200 deg off a view: both ends free, the scanner passes
     through the forearm in between. Those pairs are the wrist pass's alone (the coarse pass
-    skips them), so this fails if that pass does not see them."""
+    skips them), so this fails if that pass does not see them. With the configured wrist
+    coarse margin, and with 0.3 m: the whole turn (0.54 m of wrist motion by its bound) is one
+    coarse piece, which a wrist coarse pass that trusted its free ends without their extra
+    margin would pass."""
+    config = load_config(DEFAULT_YAML)
+    if wrist_coarse_m is not None:
+        planner = dataclasses.replace(config.planner, wrist_coarse_margin_m=wrist_coarse_m)
+        config = dataclasses.replace(config, planner=planner)
+    cell = Cell(config)
     view = cell.reach(cell.T_base_turntable @ T_turntable_view(90.0, 30.0, 0.4), 0.0, cell.q_home)
     a, b = view.q.copy(), view.q.copy()
     a[3] += np.deg2rad(-130.0)
@@ -161,6 +170,9 @@ def test_a_wrist_turn_that_swings_the_scanner_through_the_forearm_is_rejected(ce
     assert cell.is_valid(a, 0.0) and cell.is_valid(b, 0.0)
     assert ("forearm", "camera") in cell.colliding_pairs(middle, 0.0)
     assert frozenset(("forearm", "camera")) in cell._motion_bound.wrist_pairs
+    if wrist_coarse_m is not None:
+        span = np.abs(b - a) @ cell._motion_bound.wrist
+        assert span <= 2.0 * (config.planner.check_slack_m + wrist_coarse_m)  # one piece
     assert not cell.check_path(np.stack([a, b]), 0.0)
 
 
