@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import logging
 import os
-import queue
 import subprocess
 import threading
+from collections import deque
 from collections.abc import Iterator
 from contextlib import contextmanager
 from importlib.metadata import PackageNotFoundError, version
@@ -33,6 +33,7 @@ from agents.nextview import (
 )
 from agents.policies.load import pin_torch_threads, verify_policy_lock
 from agents.scanner import CameraModel
+from vppservice.cloud_input import frame_transform
 from vppservice.errors import CellBusyError, NotReadyError, OverloadedError
 from vppservice.settings import ServiceSettings
 
@@ -103,8 +104,20 @@ class Admission:
                 self.active -= 1
 
 
+class _Handover:
+    """A waiter of ``CellPool``: the cell it is handed, and the event that says so."""
+
+    def __init__(self) -> None:
+        self.cell: Cell | None = None
+        self.ready = threading.Event()
+
+
 class CellPool:
-    """A fixed set of cells handed out one request at a time.
+    """A fixed set of cells handed out one request at a time, first come first served.
+
+    A released cell goes straight to the longest waiting request. A plain queue lets a request
+    that arrives just as a cell comes back take it before the waiters it wakes (they then wait
+    again), so under load some requests wait several decisions longer than others: the tail.
 
     Args:
         cells: the cells (built from the same configuration).
@@ -113,28 +126,48 @@ class CellPool:
     """
 
     def __init__(self, cells: list[Cell], wait_s: float, retry_after_s: int = 1) -> None:
-        self._free: queue.Queue[Cell] = queue.Queue()
-        for cell in cells:
-            self._free.put(cell)
+        self._free = list(cells)
+        self._waiting: deque[_Handover] = deque()
+        self._lock = threading.Lock()
         self.size = len(cells)
         self.wait_s = wait_s
         self.retry_after_s = retry_after_s
         self.template = cells[0]
 
+    def _take(self) -> Cell:
+        with self._lock:
+            if self._free and not self._waiting:
+                return self._free.pop()
+            handover = _Handover()
+            self._waiting.append(handover)
+        handover.ready.wait(self.wait_s)
+        with self._lock:
+            if handover.cell is None:  # nobody handed one over in time
+                self._waiting.remove(handover)
+                raise CellBusyError(
+                    f"all {self.size} cells stayed busy for {self.wait_s} s; retry later",
+                    self.retry_after_s,
+                )
+        return handover.cell
+
+    def _give_back(self, cell: Cell) -> None:
+        with self._lock:
+            if self._waiting:
+                handover = self._waiting.popleft()
+                handover.cell = cell
+                handover.ready.set()
+            else:
+                self._free.append(cell)
+
     @contextmanager
     def hold(self) -> Iterator[Cell]:
-        """A cell for the caller alone; it goes back to the pool on exit."""
-        try:
-            cell = self._free.get(timeout=self.wait_s)
-        except queue.Empty as exc:
-            raise CellBusyError(
-                f"all {self.size} cells stayed busy for {self.wait_s} s; retry later",
-                self.retry_after_s,
-            ) from exc
+        """A cell for the caller alone; it goes back to the pool (or to the longest waiting
+        request) on exit."""
+        cell = self._take()
         try:
             yield cell
         finally:
-            self._free.put(cell)
+            self._give_back(cell)
 
 
 def _folder_problem(policy_dir: Path) -> str:
@@ -185,11 +218,19 @@ class Runtime:
         )
         self.admission = Admission(settings.cells + settings.max_queue, settings.retry_after_s)
         self.fallback = FallbackConfig(seed=settings.seed)
+        # A cell of its own for the clouds' frames (~11 MB): a request that held a pool cell for
+        # its camera pose would wait for the pool twice.
+        self._frames, self._frames_lock = make(), threading.Lock()
 
     @property
     def joint_limits(self) -> tuple[np.ndarray, np.ndarray]:
         """(lower, upper) joint limits [rad]."""
         return self.cells.template.lower, self.cells.template.upper
+
+    def frame_transform(self, frame: str, joints: np.ndarray, turntable_deg: float) -> np.ndarray:
+        """4x4 ``T_object_<frame>`` (``vppservice.cloud_input.frame_transform``)."""
+        with self._frames_lock:  # fk mutates the cell's kinematics data
+            return frame_transform(self._frames, frame, joints, turntable_deg)
 
     def policy(self, name: str | None) -> DecisionPolicy:
         """The named policy, or the default one."""

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import asyncio
 import shutil
+import threading
+import time
 from concurrent.futures import ThreadPoolExecutor
 
 import httpx
@@ -15,10 +17,10 @@ from fastapi.testclient import TestClient
 from agents.nextview import POLICY_DIR
 from agents.policies.load import LOCK_NAME, PolicyLockError, PolicyPlanner, verify_policy_lock
 from vppservice.app import create_app
-from vppservice.errors import OverloadedError
+from vppservice.errors import CellBusyError, OverloadedError
 from vppservice.metrics import ServiceMetrics
 from vppservice.middleware import RequestContext
-from vppservice.runtime import Admission
+from vppservice.runtime import Admission, CellPool
 from vppservice.schemas import ErrorResponse
 from vppservice.settings import ServiceSettings
 
@@ -206,6 +208,37 @@ def test_admission_refuses_beyond_its_limit_with_a_retry_after():
     assert refused.value.retry_after_s == 3 and refused.value.status_code == 503
     with admission.enter():
         assert admission.active == 1
+
+
+def test_a_cell_given_back_goes_to_the_longest_waiting_request_not_to_a_later_one():
+    """First come, first served: a plain queue let a request that asked just as a cell came
+    back take it before the waiter it woke (some requests then waited several decisions)."""
+    pool, served = CellPool([object()], wait_s=5.0), []
+
+    def waiter() -> None:
+        with pool.hold():
+            served.append("waiting since before the release")
+
+    holding = pool.hold()
+    holding.__enter__()
+    thread = threading.Thread(target=waiter)
+    thread.start()
+    while not pool._waiting:  # the waiter is queued
+        time.sleep(0.001)
+    holding.__exit__(None, None, None)
+    with pool.hold():  # asks right after the release, on the releasing thread
+        served.append("asked after the release")
+    thread.join()
+    assert served == ["waiting since before the release", "asked after the release"]
+
+
+def test_a_request_that_waits_in_vain_for_a_cell_is_told_to_retry_and_leaves_the_queue():
+    pool = CellPool([object()], wait_s=0.05, retry_after_s=4)
+    with pool.hold(), pytest.raises(CellBusyError) as busy:
+        pool.hold().__enter__()
+    assert busy.value.retry_after_s == 4 and not pool._waiting
+    with pool.hold():  # the cell came back to the pool, not to the gone waiter
+        pass
 
 
 def test_a_burst_beyond_cells_and_queue_gets_503_with_retry_after(request_json):

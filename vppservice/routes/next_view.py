@@ -39,7 +39,6 @@ from vppservice.cloud_input import (
     CloudReport,
     NormalisedCloud,
     PartRegion,
-    frame_transform,
     normalise_cloud,
 )
 from vppservice.errors import ServiceError, UnsupportedMediaError
@@ -239,8 +238,7 @@ def normalise(
 ) -> NormalisedCloud:
     """The request's cloud in the object frame, on the part (``vppservice.cloud_input``)."""
     fields = parsed.fields
-    with runtime.cells.hold() as cell:  # fk mutates the cell's kinematics data: hold it briefly
-        T = frame_transform(cell, fields.frame, q, fields.turntable_deg)
+    T = runtime.frame_transform(fields.frame, q, fields.turntable_deg)
     region = PartRegion.of_cell(runtime.cells.template)
     try:
         return normalise_cloud(parsed.points, fields.units, fields.frame, T, region, max_points)
