@@ -271,39 +271,24 @@ def _two_pass(
 
 
 class WristPairs:
-    """The wrist's own pairs (``MotionBound.wrist_pairs``: forearm, wrist links, scanner) on
-    data of their own, at their margins and at their margins plus the wrist's coarse margin.
+    """The wrist's own pairs (``MotionBound.wrist_pairs``: forearm, wrist links, scanner) in
+    two broad phases of their own: at their margins (``fine``) and at their margins plus the
+    wrist's coarse margin (``coarse``).
 
-    They involve neither the station nor the object, so a cell builds this once from its
+    They involve neither the station nor the object, so a cell builds these once from its
     object-free collision model, not at every clamping: a service decision builds its
-    collision data from the cloud at every request, and these were two of its five.
+    collision data from the cloud at every request, and these were two of its five. The
+    checker asks them with its own kinematics data (``CollisionChecker.path_is_free``).
     """
 
     def __init__(self, kin: Kinematics, cm: CollisionModel, coarse_margin_m: float) -> None:
-        self._model = kin.model
-        self._data = kin.model.createData()
-        self._gm = cm.geom_model
         self.coarse_margin_m = coarse_margin_m
+        # the model and data stay referenced beside the broad phases that read them
+        self._gm = cm.geom_model
         self._gd = _geometry_data(cm, lambda k: k in cm.wrist)
         self._gd_coarse = _geometry_data(cm, lambda k: k in cm.wrist, coarse_margin_m)
-        self._fine = _BroadPhase(self._model, self._gm, self._gd)
-        self._coarse = _BroadPhase(self._model, self._gm, self._gd_coarse)
-        self._q = np.zeros(kin.model.nq)
-
-    def path_is_free(
-        self, q_path: np.ndarray, radii: np.ndarray, turntable_rad: float, slack_m: float
-    ) -> bool:
-        """The wrist's half of ``CollisionChecker.path_is_free`` (``radii``: their bound)."""
-        return _two_pass(
-            q_path, radii, slack_m, self.coarse_margin_m,
-            lambda q: self._hit(self._coarse, q, turntable_rad),
-            lambda q: self._hit(self._fine, q, turntable_rad),
-        )  # fmt: skip
-
-    def _hit(self, broad: _BroadPhase, q: np.ndarray, turntable_rad: float) -> bool:
-        self._q[:6] = q
-        self._q[6] = turntable_rad
-        return pin.computeCollisions(self._model, self._data, broad, self._q, True)
+        self.fine = _BroadPhase(kin.model, self._gm, self._gd)
+        self.coarse = _BroadPhase(kin.model, self._gm, self._gd_coarse)
 
 
 class CollisionChecker:
@@ -390,9 +375,13 @@ class CollisionChecker:
         wrist's coarse margin. Every other pair: under the whole arm's bound, coarse samples
         keeping the coarse margin, a failing piece's fine samples checked as `collides` does.
         """
-        if not self._wrist.path_is_free(q_path, self._bound.wrist, turntable_rad, slack_m):
-            return False
-        return _two_pass(
+        wrist = self._wrist
+        free_wrist = _two_pass(
+            q_path, self._bound.wrist, slack_m, wrist.coarse_margin_m,
+            lambda q: self._hit(wrist.coarse, q, turntable_rad),
+            lambda q: self._hit(wrist.fine, q, turntable_rad),
+        )  # fmt: skip
+        return free_wrist and _two_pass(
             q_path, self._bound.all, slack_m, self._coarse_m,
             lambda q: self._hit(self._broad_coarse, q, turntable_rad),
             lambda q: self.collides(q, turntable_rad),
