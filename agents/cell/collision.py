@@ -33,7 +33,8 @@ class CollisionModel(NamedTuple):
     ~100x a convex-versus-box one in coal.
 
     ``wrist`` lists the pairs of ``bound.wrist_pairs`` (the dense check samples them by their
-    own, smaller bound).
+    own, smaller bound). ``pairs`` holds each pair's two object indices, as pinocchio lists
+    them (``geom_model.collisionPairs``).
     """
 
     geom_model: pin.GeometryModel
@@ -42,6 +43,7 @@ class CollisionModel(NamedTuple):
     exact_of: dict[int, int]
     bound: MotionBound
     wrist: frozenset[int]
+    pairs: np.ndarray
 
 
 def jaw_boxes(cfg: CellConfig, body: ObjectBody | None) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -198,12 +200,12 @@ def build_collision(
     exact = _add_station(kin, cfg, body, gm, groups)
     wanted = checked_pairs(cfg)
     col = cfg.collision
-    margins, exact_of, pair_index = [], {}, {}
+    margins, exact_of, pairs = [], {}, []
     for i, j in combinations(range(len(groups)), 2):
         gi, gj = groups[i], groups[j]
         if frozenset((gi, gj)) not in wanted:
             continue
-        pair_index[(i, j)] = len(margins)
+        pairs.append((i, j))
         gm.addCollisionPair(pin.CollisionPair(i, j))
         if "object" in (gi, gj):
             margins.append(col.environment_margin + body.margin_m)
@@ -213,16 +215,19 @@ def build_collision(
             margins.append(0.0 if cfg.robot.geometry == "capsules" else col.link_margin)
     if exact is not None:
         box = groups.index("object")
-        for (i, j), k in list(pair_index.items()):
+        for k, (i, j) in enumerate(list(pairs)):
             if j == box:
                 exact_of[k] = len(margins)
                 gm.addCollisionPair(pin.CollisionPair(i, exact))
+                pairs.append((i, exact))
                 margins.append(margins[k])
     wrist = frozenset(
-        k for (i, j), k in pair_index.items()
+        k for k, (i, j) in enumerate(pairs)
         if frozenset((groups[i], groups[j])) in bound.wrist_pairs
     )  # fmt: skip
-    return CollisionModel(gm, tuple(groups), tuple(margins), exact_of, bound, wrist)
+    return CollisionModel(
+        gm, tuple(groups), tuple(margins), exact_of, bound, wrist, np.array(pairs).reshape(-1, 2)
+    )
 
 
 _BroadPhase = pin.BroadPhaseManager_DynamicAABBTreeCollisionManager
@@ -231,11 +236,17 @@ _BroadPhase = pin.BroadPhaseManager_DynamicAABBTreeCollisionManager
 def _geometry_data(
     cm: CollisionModel, active: Callable[[int], bool], extra_m: float = 0.0
 ) -> pin.GeometryData:
-    gd = pin.GeometryData(cm.geom_model)
-    for k, (req, margin) in enumerate(zip(gd.collisionRequests, cm.margins, strict=True)):
-        req.security_margin = margin + extra_m
-        if not active(k):
-            gd.deactivateCollisionPair(k)
+    """Collision data of ``cm`` with the pairs ``active`` says, each at its margin plus
+    ``extra_m`` [m], set in two calls (pair by pair from Python: 0.3 of 0.5 ms a data)."""
+    gm = cm.geom_model
+    gd = pin.GeometryData(gm)
+    first, second = cm.pairs.T
+    margins = np.zeros((gm.ngeoms, gm.ngeoms))
+    margins[first, second] = np.asarray(cm.margins) + extra_m
+    gd.setSecurityMargins(gm, margins, True, False)
+    on = np.zeros((gm.ngeoms, gm.ngeoms), dtype=bool)
+    on[first, second] = [active(k) for k in range(len(cm.margins))]
+    gd.setActiveCollisionPairs(gm, on, True)
     return gd
 
 

@@ -132,3 +132,23 @@ def test_the_broad_phase_check_agrees_with_asking_every_pair(motor_cell, pairwis
         assert got == pairwise_collides(motor_cell, q, angle), (q, angle)
         answers.append(got)
     assert 0.1 < np.mean(answers) < 0.9  # both answers occur
+
+
+def test_collision_data_carry_each_pairs_margin_and_activity(motor_cell):
+    """The data's margins and active pairs are set from matrices in two calls: each pair must
+    get its own margin (plus the extra) and activity, in pinocchio's pair order."""
+    from agents.cell.collision import _geometry_data
+
+    cm = motor_cell._collision
+    pairs = [(p.first, p.second) for p in cm.geom_model.collisionPairs]
+    assert [tuple(p) for p in cm.pairs.tolist()] == pairs
+    assert cm.exact_of  # a mesh object: its exact pairs come after its box pairs
+    gd = _geometry_data(cm, lambda k: k % 3 != 1, 0.02)
+    margins = [req.security_margin for req in gd.collisionRequests]
+    assert margins == pytest.approx([m + 0.02 for m in cm.margins], abs=1e-12)
+    assert list(gd.activeCollisionPairs) == [k % 3 != 1 for k in range(len(pairs))]
+    groups = [(cm.groups[i], cm.groups[j]) for i, j in pairs]
+    object_margin = motor_cell.config.collision.environment_margin
+    for (first, second), margin in zip(groups, cm.margins, strict=True):
+        if "object" in (first, second) or "object_exact" in (first, second):
+            assert margin == pytest.approx(object_margin)
