@@ -169,10 +169,16 @@ def _catalogue() -> list[Probe]:
 
 def _worker_pids(parent: int) -> list[int]:
     out = subprocess.run(["pgrep", "-P", str(parent)], capture_output=True, text=True, check=False)
-    pids = [int(p) for p in out.stdout.split()]
-    # uvicorn's multiprocessing spawns a resource tracker too: workers are those serving
-    return [p for p in pids if "vppservice" in Path(f"/proc/{p}/cmdline").read_text() or
-            "spawn_main" in Path(f"/proc/{p}/cmdline").read_text()]  # fmt: skip
+    workers = []
+    for pid in (int(p) for p in out.stdout.split()):
+        try:
+            cmdline = Path(f"/proc/{pid}/cmdline").read_text()
+        except FileNotFoundError:  # ended since pgrep listed it (the killed worker, reaped)
+            continue
+        # uvicorn's multiprocessing spawns a resource tracker too: workers are those serving
+        if "vppservice" in cmdline or "spawn_main" in cmdline:
+            workers.append(pid)
+    return workers
 
 
 def _rss_mb(pid: int) -> float:
