@@ -90,7 +90,8 @@ class EpisodeRecord:
 
 
 def make_planner(name: str) -> Planner:
-    """A planner by name: a baseline, a trained policy's ``.zip`` or a scorer's ``.pt``."""
+    """A planner by name: a baseline, a trained policy's ``.zip``, a scorer's ``.pt`` or a shape
+    prior's ``.npz``."""
     if name in PLANNERS:
         return PLANNERS[name]()
     if name == "fixed":
@@ -106,8 +107,13 @@ def make_planner(name: str) -> Planner:
         from agents.policies.scorer import ScorerPlanner
 
         return ScorerPlanner.load(name)
+    if name.lower().endswith(".npz"):
+        from agents.policies.shape_prior import ShapePriorPlanner
+
+        return ShapePriorPlanner.load(name)
     raise ValueError(
-        f"unknown agent {name!r}: use one of {sorted(PLANNERS)}, a policy .zip or a scorer .pt"
+        f"unknown agent {name!r}: use one of {sorted(PLANNERS)}, a policy .zip, a scorer .pt or "
+        "a shape prior .npz"
     )
 
 
@@ -305,11 +311,12 @@ def _check_agents(parser: argparse.ArgumentParser, names: Sequence[str]) -> None
     for name in names:
         if name in known:
             continue
-        if name.lower().endswith(".pt"):  # a next-view scorer: tensors only, checked on load
+        if name.lower().endswith((".pt", ".npz")):  # a scorer or a shape prior: checked on load
             if not Path(name).is_file():
-                parser.error(f"--agent {name}: no such scorer file")
+                parser.error(f"--agent {name}: no such file")
         elif not name.lower().endswith(".zip"):
-            parser.error(f"--agent {name!r}: not one of {known}, a policy .zip nor a scorer .pt")
+            parser.error(f"--agent {name!r}: not one of {known}, a policy .zip, a scorer .pt nor "
+                         "a shape prior .npz")  # fmt: skip
         else:
             check_policy_zip(parser, "--agent", Path(name))
         try:

@@ -177,6 +177,10 @@ def _make_planner(name: str, job: _Job) -> Planner:
         from agents.policies.scorer import ScorerPlanner
 
         return ScorerPlanner.load(name)
+    if name.lower().endswith(".npz"):
+        from agents.policies.shape_prior import ShapePriorPlanner
+
+        return ShapePriorPlanner.load(name)
     from agents.policies import PolicyPlanner
 
     return PolicyPlanner.load(name)
@@ -222,7 +226,8 @@ def run_suite(
     the same parts in the same clamping. The results do not depend on ``jobs``.
 
     Args:
-        agents: baseline names (``BASELINES``), policy ``.zip`` and scorer ``.pt`` paths.
+        agents: baseline names (``BASELINES``), policy ``.zip``, scorer ``.pt`` and shape prior
+            ``.npz`` paths.
         conditions: names of ``CONDITIONS``.
         parts: held-out parts per condition.
         seed: reset seed of the first episode.
@@ -235,11 +240,12 @@ def run_suite(
     unknown = [c for c in conditions if c not in CONDITIONS]
     if unknown:
         raise SuiteError(f"unknown condition(s) {unknown}: use {list(CONDITIONS)}")
-    is_file = [a.lower().endswith((".zip", ".pt")) and Path(a).is_file() for a in agents]
+    is_file = [a.lower().endswith((".zip", ".pt", ".npz")) and Path(a).is_file() for a in agents]
     bad = [a for a, f in zip(agents, is_file, strict=True) if a not in BASELINES and not f]
     if bad:
         raise SuiteError(
-            f"agent(s) {bad}: not one of {BASELINES}, an existing policy .zip nor a scorer .pt"
+            f"agent(s) {bad}: not one of {BASELINES}, an existing policy .zip, scorer .pt "
+            "nor shape prior .npz"
         )
     if parts < 1 or jobs < 1:
         raise SuiteError(f"parts per condition ({parts}) and jobs ({jobs}) must be >= 1")

@@ -57,10 +57,12 @@ class SetCoverGrid:
         return [tuple(map(float, p)) for p in itertools.product(phis, thetas, rs)]
 
     def views(self, env: InspectEnv) -> list[View]:
+        return self.views_in(env.ranges)
+
+    def views_in(self, ranges: ViewRanges) -> list[View]:
+        """Every grid view, index ``pose * n_turntable + table step`` (absolute table angles)."""
         tables = np.arange(self.n_turntable) * 360.0 / self.n_turntable
-        return [
-            View(*pose, float(t)) for pose, t in itertools.product(self.poses(env.ranges), tables)
-        ]
+        return [View(*pose, float(t)) for pose, t in itertools.product(self.poses(ranges), tables)]
 
 
 # candidate masks per clamped part (MotorAssets), grid and arm state: set cover and the optimal

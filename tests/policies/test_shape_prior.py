@@ -1,0 +1,129 @@
+"""The shape prior: its rolled masks are renderings, its fit finds how a part lies, it loads
+what it saved, and its planner's second view follows the cloud."""
+
+import numpy as np
+import pytest
+
+from agents.build_prior import library_parts, main
+from agents.cell import Cell
+from agents.env import make_env
+from agents.env.actions import ViewRanges
+from agents.env.observation import p_object_centre
+from agents.env.placement import NOMINAL, Placement
+from agents.policies.load import PolicyError
+from agents.policies.shape_prior import (
+    Hypothesis,
+    PriorConfig,
+    ShapePrior,
+    ShapePriorPlanner,
+    _T_object_camera,
+)
+from agents.scanner import CameraModel, acquire
+from agents.scanner.coverage import Coverage
+from agents.scanner.raycast import RayScene
+
+CONFIG = PriorConfig(n_samples=256)
+
+
+@pytest.fixture(scope="module")
+def station():
+    camera = CameraModel.load()
+    return Cell.default(), camera, ViewRanges(r_m=(camera.min_distance_m, camera.max_distance_m))
+
+
+@pytest.fixture(scope="module")
+def meshes(motor_dir):
+    return dict(library_parts([motor_dir], 2))
+
+
+@pytest.fixture(scope="module")
+def prior(meshes, station):
+    """Two training parts of the session's motors, lying and standing, 256 samples."""
+    return ShapePrior.build(list(meshes.items()), *station, CONFIG)
+
+
+def test_a_part_turned_by_table_steps_shows_each_view_what_its_rolled_masks_say(
+    prior, meshes, station
+):
+    cell, camera, _ = station
+    part_id, pose, sub = prior.sets[1]  # lying, turned 10 deg
+    assert (pose, sub) == ("side", 10.0)
+    mesh = Placement(yaw_deg=sub + 2 * 30.0).apply(meshes[part_id])
+    coverage = Coverage(mesh, n_samples=CONFIG.n_samples, seed=0, camera=camera,
+                        scene=RayScene(mesh))  # fmt: skip
+    centre = p_object_centre(mesh.vertices)
+    rolled = np.unpackbits(prior._turned_masks(Hypothesis(1, 2, 0.0, 1.0)), axis=1)
+    rng = np.random.default_rng(0)
+    some = rng.choice(len(prior.views), 40, replace=False)
+    rendered = [coverage.visible_mask(_T_object_camera(cell, prior.views[v], centre)) for v in some]
+    assert np.asarray(rendered).any(axis=1).sum() > 10  # views that see something
+    np.testing.assert_array_equal(rolled[some, : CONFIG.n_samples], np.asarray(rendered))
+
+
+@pytest.mark.parametrize("placement", [Placement(yaw_deg=100.0), Placement(yaw_deg=250.0,
+                         pose="standing")], ids=["lying", "standing"])  # fmt: skip
+def test_one_scan_of_a_library_part_tells_which_part_and_how_it_lies(
+    prior, meshes, station, placement
+):
+    cell, camera, _ = station
+    part_id = prior.sets[0][0]
+    mesh = placement.apply(meshes[part_id])
+    view = prior.views[int(np.argmax(prior._uniform))]  # the prior's first view
+    scan = acquire(mesh, _T_object_camera(cell, view, p_object_centre(mesh.vertices)), camera)
+    best = prior.hypotheses(scan.points)[0]
+    found_id, pose, sub = prior.sets[best.index]
+    yaw = (sub + best.steps * prior.step_deg) % 360.0
+    assert found_id == part_id and pose == placement.pose
+    if pose == "side":  # standing, the yaw about its own axis is barely visible
+        assert min(abs(yaw - placement.yaw_deg), 360.0 - abs(yaw - placement.yaw_deg)) <= 10.0
+
+
+def test_a_saved_prior_loads_the_same_and_refuses_another_scanner(prior, station, tmp_path):
+    path = tmp_path / "prior.npz"
+    prior.save(path, {"note": "test"})
+    again = ShapePrior.load(path)
+    np.testing.assert_array_equal(again.masks, prior.masks)
+    cloud = np.random.default_rng(1).uniform([-0.1, -0.05, 0.0], [0.1, 0.05, 0.15], (300, 3))
+    np.testing.assert_array_equal(again.ranking(cloud, [3]), prior.ranking(cloud, [3]))
+    cell, camera, _ = station
+    again.check(cell, camera)
+    with pytest.raises(PolicyError, match="rebuild"):
+        again.check(cell, camera.replace(name="zivid2_m70"))
+    path.write_bytes(b"not an npz")
+    with pytest.raises(PolicyError, match="not a shape prior"):
+        ShapePrior.load(path)
+
+
+def test_the_planner_reads_the_cloud_its_second_view_follows_a_turned_part(prior, motor_dir):
+    """The first decision sees an empty cloud, so it cannot depend on the part; the second
+    sees the first scan, and must change when the part lies turned on the table."""
+    env = make_env(motors=str(motor_dir), split="all", n_samples=1000)
+    u = env.unwrapped
+    planner = ShapePriorPlanner(prior)
+    views = []
+    for placement in (NOMINAL, Placement(yaw_deg=90.0)):
+        obs, info = env.reset(seed=0, options={"motor_index": 3, "placement": placement})
+        planner.begin_episode(u, 0)
+        first = planner.act(obs, info)
+        obs, _, _, _, info = env.step(first)
+        assert info["reachable"]
+        views.append((first, u.mapper.to_view(planner.act(obs, info), u.ranges)))
+    env.close()
+    (first_n, nominal), (first_t, turned) = views
+    np.testing.assert_array_equal(first_n, first_t)
+    assert nominal != turned, nominal
+
+
+def test_the_build_command_writes_a_prior_and_refuses_bad_arguments(motor_dir, tmp_path, capsys):
+    out = tmp_path / "p.npz"
+    assert main(["--motors", str(motor_dir), "--parts", "1", "--samples", "64", "--out",
+                 str(out)]) == 0  # fmt: skip
+    assert len(ShapePrior.load(out).sets) == 6  # one part, two poses, three sub-yaws
+    for bad in (["--samples", "60"], ["--parts", "0"], ["--motors", str(tmp_path / "none")]):
+        with pytest.raises(SystemExit) as exit_:
+            main(["--motors", str(motor_dir), "--out", str(out), *bad])
+        assert exit_.value.code == 2
+        assert "vpp-build-prior: error" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exit_:
+        main(["--motors", str(motor_dir), "--out", str(tmp_path / "p.zip")])
+    assert exit_.value.code == 2
