@@ -82,7 +82,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     t0 = time.perf_counter()
     prior = ShapePrior.build(parts, cell, camera, ranges, config)
     extra = {
-        "library": {"folders": [str(f) for f in folders], "parts_per_folder": args.parts,
+        "library": {"folders": [f.name for f in folders], "parts_per_folder": args.parts,
                     "parts": [part_id for part_id, _ in parts]},
         "build_s": round(time.perf_counter() - t0, 1),
         "command": f"vpp-build-prior {command_args(argv)}",

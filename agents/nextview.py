@@ -21,7 +21,7 @@ from __future__ import annotations
 import itertools
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, NamedTuple, Protocol
@@ -42,6 +42,7 @@ from agents.env.actions import (
 from agents.env.observation import encode_observation, observation_yaw_deg, p_object_centre
 from agents.policies import LoadedPolicy, load_policy
 from agents.policies.scorer import ScorerPolicy, load_scorer
+from agents.policies.shape_prior import ShapePrior
 from agents.scanner import CameraModel
 
 if TYPE_CHECKING:
@@ -60,6 +61,7 @@ __all__ = [
     "NextViewError",
     "NoReachableViewError",
     "PolicyMismatchError",
+    "ShapePriorPolicy",
     "UnknownPolicyError",
     "body_points",
     "decide",
@@ -158,9 +160,13 @@ def body_points(points_object: np.ndarray) -> np.ndarray:
 class DecisionPolicy(Protocol):
     """What proposes the next action: a learned policy or a fixed stand-in.
 
+    A policy with ``reads_cloud`` (the shape prior, ``ShapePriorPolicy``) proposes from the
+    cloud itself and the poses the scans were taken from (``propose_cloud``) instead of from an
+    encoded observation.
+
     Attributes:
         name: registry name.
-        kind: "learned", "scorer" or "heuristic".
+        kind: "learned", "scorer", "shape_prior" or "heuristic".
         action_types: the action variants it can output.
         n_points: rows of the observation it reads (0: none, the observation is not built).
     """
@@ -214,6 +220,48 @@ class LearnedPolicy:
                 observation, scans_done, mapper, self.ranges
             )
         return action if first is None else np.stack([first, action])
+
+
+class ShapePriorPolicy:
+    """A shape prior (``agents.policies.shape_prior``) as the service's decision policy.
+
+    It ranks set cover's candidate views by their expected new surface over the library parts
+    that explain the cloud, the views already scanned counted as seen (the candidates nearest
+    to the poses the scans were taken from), and proposes the best ``max_candidates`` as
+    absolute-turn actions: ``decide`` takes the first the cell reaches along a planned path.
+
+    Args:
+        prior: the rendered library.
+        ranges: the action ranges.
+        name: the registry name.
+        max_candidates: candidates proposed, best first.
+    """
+
+    kind = "shape_prior"
+    action_types = tuple(MAPPERS)
+    n_points = 0  # reads the cloud itself
+    max_steps = 10
+    turntable = "absolute"  # its candidates name the table angle to turn to
+    reads_cloud = True
+
+    def __init__(
+        self, prior: ShapePrior, ranges: ViewRanges, name: str, max_candidates: int = 40
+    ) -> None:
+        self.prior, self.ranges, self.name = prior, ranges, name
+        self.max_candidates = max_candidates
+
+    def propose_cloud(
+        self, cell: Cell, points_object: np.ndarray, centre: np.ndarray,
+        T_object_scans: Sequence[np.ndarray], mapper: ActionMapper,
+    ) -> np.ndarray:  # fmt: skip
+        """(n, mapper.dim) actions, best first, for the cloud and the scans' camera poses in
+        the object frame (each at the table angle it was taken at)."""
+        taken = self.prior.nearest_views(cell, centre, T_object_scans)
+        ranked = self.prior.ranking(points_object, taken)[: self.max_candidates]
+        return np.stack([mapper.to_action(self.prior.views[k], self.ranges) for k in ranked])
+
+    def propose(self, observation: None, scans_done: int, mapper: ActionMapper) -> np.ndarray:
+        raise TypeError(f"{self.name} reads the cloud: decide() calls propose_cloud")
 
 
 # The published heuristic's six views, then a second ring lower down (theta 67.5 deg, the sector's
@@ -285,6 +333,9 @@ def discover_policies(
                 continue
             net, _ = load_scorer(path)
             policies[path.stem] = ScorerPolicy(net, ranges, path.stem)
+        for path in sorted(directory.glob("*.npz")):
+            prior = ShapePrior.load(path)
+            policies[path.stem] = ShapePriorPolicy(prior, ranges, path.stem)
     return policies
 
 
@@ -406,6 +457,7 @@ def decide(
     action_type: str | None = None,
     fallback: FallbackConfig = DEFAULT_FALLBACK,
     turntable_deg: float = 0.0,
+    scan_poses: Sequence[tuple[np.ndarray, float]] = (),
 ) -> Decision:
     """The next reachable view with its planned, timed path.
 
@@ -423,6 +475,8 @@ def decide(
         fallback: the bounded search when the policy's view is not reachable.
         turntable_deg: the table's current angle [deg] (relative-turn policies turn from it and
             observe the cloud in the table-aligned frame).
+        scan_poses: (joints [rad], table angle [deg]) of each scan so far, as far as known
+            (only a policy that ``reads_cloud`` uses them).
 
     Returns:
         The decision.
@@ -458,7 +512,13 @@ def decide(
                 observation_yaw_deg(policy.turntable, turntable_deg),
             )
     with clock("policy"):
-        proposal = np.asarray(policy.propose(obs, scans_done, mapper), dtype=np.float32)
+        if getattr(policy, "reads_cloud", False):
+            T_object_scans = [np.linalg.solve(cell.T_base_object(t), cell.fk(np.asarray(q)))
+                              for q, t in scan_poses]  # fmt: skip
+            raw = policy.propose_cloud(cell, points, centre, T_object_scans, mapper)
+        else:
+            raw = policy.propose(obs, scans_done, mapper)
+        proposal = np.asarray(raw, dtype=np.float32)
     # one action, or a ranking of actions, best first; then seeded neighbours of the last
     ranking = np.clip(proposal.reshape(-1, mapper.dim), -1.0, 1.0)
     candidates = itertools.chain(ranking[:-1], _candidates(ranking[-1], fallback))

@@ -12,7 +12,7 @@ import os
 import subprocess
 import threading
 from collections import deque
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
@@ -27,11 +27,12 @@ from agents.nextview import (
     DecisionPolicy,
     FallbackConfig,
     NoReachableViewError,
+    ShapePriorPolicy,
     UnknownPolicyError,
     decide,
     discover_policies,
 )
-from agents.policies.load import pin_torch_threads, verify_policy_lock
+from agents.policies.load import PolicyError, pin_torch_threads, verify_policy_lock
 from agents.scanner import CameraModel
 from vppservice.cloud_input import frame_transform
 from vppservice.errors import CellBusyError, NotReadyError, OverloadedError
@@ -202,6 +203,17 @@ class Runtime:
         self.policies: dict[str, DecisionPolicy] = discover_policies(
             camera, self.ranges, settings.policy_dir
         )
+        make = (lambda: Cell.from_yaml(settings.cell_yaml)) if settings.cell_yaml else Cell.default
+        self.cells = CellPool(
+            [make() for _ in range(settings.cells)], settings.cell_wait_s, settings.retry_after_s
+        )
+        for name, chosen in list(self.policies.items()):
+            if isinstance(chosen, ShapePriorPolicy):  # rendered for one seat and scanner
+                try:
+                    chosen.prior.check(self.cells.template, camera)
+                except PolicyError as exc:
+                    log.error("policy %s not served: %s", name, exc)
+                    del self.policies[name]
         # A deployment whose default policy is missing (or whose folder is unreadable) still
         # starts: /health answers 503 with this reason, so a supervisor does not restart it in a
         # loop, and the policies that did load (the heuristic at least) keep answering.
@@ -212,10 +224,6 @@ class Runtime:
                 f"{_folder_problem(settings.policy_dir)}"
             )
             log.error("%s", self.unavailable)
-        make = (lambda: Cell.from_yaml(settings.cell_yaml)) if settings.cell_yaml else Cell.default
-        self.cells = CellPool(
-            [make() for _ in range(settings.cells)], settings.cell_wait_s, settings.retry_after_s
-        )
         self.admission = Admission(settings.cells + settings.max_queue, settings.retry_after_s)
         self.fallback = FallbackConfig(seed=settings.seed)
         # A cell of its own for the clouds' frames (~11 MB): a request that held a pool cell for
@@ -250,6 +258,7 @@ class Runtime:
         scans_done: int,
         policy: str | None,
         action_type: str | None,
+        scan_poses: Sequence[tuple[np.ndarray, float]] = (),
     ) -> Decision:
         """One next-view decision on a cell of the pool (see ``agents.nextview.decide``).
 
@@ -261,6 +270,7 @@ class Runtime:
             scans_done: scans taken so far.
             policy: policy name, or None for the default.
             action_type: "3t1r" | "3t3r" | None (the policy's own).
+            scan_poses: (joints [rad], table angle [deg]) of the scans so far, as far as known.
         """
         chosen = self.policy(policy)
         with self.cells.hold() as cell:
@@ -270,7 +280,7 @@ class Runtime:
             try:
                 return decide(
                     cell, chosen, points, joints, scans_done, self.ranges, action_type,
-                    self.fallback, turntable_deg,
+                    self.fallback, turntable_deg, scan_poses,
                 )  # fmt: skip
             except NoReachableViewError as exc:
                 # Say so when the cause is where the robot stands, not where it should go.

@@ -26,6 +26,7 @@ __all__ = [
     "NextViewResponse",
     "NoViewDetail",
     "PolicyInfo",
+    "ScanPose",
     "ScanRequest",
     "ScanResponse",
     "SessionCreate",
@@ -99,6 +100,18 @@ class StationState(BaseModel):
         return names
 
 
+class ScanPose(BaseModel):
+    """Where one earlier scan was taken from."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    joints: Joints = Field(description="the robot's configuration at the scan [rad], in the "
+                           "request's `joint_names` order")  # fmt: skip
+    turntable_deg: Finite = Field(
+        ge=-TURNTABLE_LIMIT_DEG, le=TURNTABLE_LIMIT_DEG, description="table angle at the scan [deg]"
+    )
+
+
 class NextViewRequest(StationState):
     """What the controller has seen and where the station stands (stateless).
 
@@ -131,6 +144,12 @@ class NextViewRequest(StationState):
     )
     action_type: Literal["3t1r", "3t3r"] | None = Field(
         None, description="action variant; the policy's own if null"
+    )
+    scan_poses: Annotated[list[ScanPose], Field(max_length=1000)] | None = Field(
+        None,
+        description="where each scan so far was taken from (JSON bodies only): a shape-prior "
+        "policy counts what those views saw as seen; null: only the current pose, when "
+        "`scans_done` > 0 (the controller asks after scanning there). Sessions keep them.",
     )
 
 
@@ -349,7 +368,7 @@ class PolicyInfo(BaseModel):
     )  # fmt: skip
 
     name: str
-    kind: Literal["learned", "heuristic"]
+    kind: Literal["learned", "scorer", "shape_prior", "heuristic"]
     action_types: list[str]
     n_points: int
     default: bool

@@ -44,7 +44,7 @@ __all__ = [
 ALGORITHMS: dict[str, type[BaseAlgorithm]] = {"sac": SAC, "ppo": PPO}
 LOCK_NAME = "policies.lock"
 # the pickled policies, their configs and the tensor files beside them (scorers, yaw estimators)
-_LOCKED_SUFFIXES = (".zip", ".json", ".pt")
+_LOCKED_SUFFIXES = (".zip", ".json", ".pt", ".npz")
 
 
 class PolicyError(ValueError):

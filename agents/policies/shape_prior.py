@@ -351,6 +351,26 @@ class ShapePrior:
         big = total > 0.02 * self.config.n_samples
         return np.flatnonzero((share >= self.config.inferred_view_share) & big).tolist()
 
+    def nearest_views(
+        self, cell: Cell, centre: np.ndarray, T_object_scans: Sequence[np.ndarray],
+        tolerance_m: float = 0.08,
+    ) -> list[int]:  # fmt: skip
+        """The candidates the scans were taken from, to count as seen (``expected_gain``'s
+        ``taken``): each scan's camera, in the object frame at the table angle it was taken at,
+        matched to the candidate whose camera (looking at ``centre``) is nearest. A scan farther
+        than ``tolerance_m`` from every candidate matches none: it was taken off the grid, and
+        nothing is assumed seen by it.
+        """
+        if not len(T_object_scans):
+            return []
+        cameras = np.array([_T_object_camera(cell, v, centre)[:3, 3] for v in self.views])
+        taken = []
+        for T in T_object_scans:
+            distance = np.linalg.norm(cameras - np.asarray(T)[:3, 3], axis=1)
+            if distance.min() <= tolerance_m:
+                taken.append(int(np.argmin(distance)))
+        return taken
+
     def ranking(self, points_object: np.ndarray, taken: Sequence[int] | None = None) -> np.ndarray:
         """Candidate indices, best expected gain first (ties: the grid's order)."""
         return np.argsort(-self.expected_gain(points_object, taken), kind="stable")

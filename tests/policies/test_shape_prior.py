@@ -7,7 +7,7 @@ import pytest
 from agents.build_prior import library_parts, main
 from agents.cell import Cell
 from agents.env import make_env
-from agents.env.actions import ViewRanges
+from agents.env.actions import T_base_camera, ViewRanges
 from agents.env.observation import p_object_centre
 from agents.env.placement import NOMINAL, Placement
 from agents.policies.load import PolicyError
@@ -127,3 +127,22 @@ def test_the_build_command_writes_a_prior_and_refuses_bad_arguments(motor_dir, t
     with pytest.raises(SystemExit) as exit_:
         main(["--motors", str(motor_dir), "--out", str(tmp_path / "p.zip")])
     assert exit_.value.code == 2
+
+
+def test_a_scan_pose_is_matched_to_the_candidate_it_was_taken_from(prior, station):
+    """The service knows a scan by the joints and table angle it was taken at: through the
+    arm's kinematics it must come back to the candidate the prior proposed."""
+    cell, _, _ = station
+    centre = np.array([0.0, 0.0, 0.08])
+    found = []
+    for k in (5, 100, 250):
+        view = prior.views[k]
+        solutions = cell.ik(T_base_camera(cell, view, centre))
+        assert solutions, view
+        T_object_scan = np.linalg.solve(cell.T_base_object(view.turntable_deg),
+                                        cell.fk(solutions[0]))  # fmt: skip
+        found += prior.nearest_views(cell, centre, [T_object_scan])
+    assert found == [5, 100, 250]
+    far = np.eye(4)
+    far[:3, 3] = [3.0, 0.0, 0.0]  # nowhere near a candidate: nothing counted as seen
+    assert prior.nearest_views(cell, centre, [far]) == []

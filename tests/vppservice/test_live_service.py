@@ -11,6 +11,8 @@ from scipy.spatial.transform import Rotation
 from agents.cell import Cell
 from agents.nextview import POLICY_DIR
 from agents.policies import load_policy
+from agents.scanner import CameraModel
+from vppservice.demo import SimulatedStation
 from vppservice.ply import write_ply_points
 
 
@@ -55,13 +57,16 @@ def test_path_starts_at_the_joints_and_ends_where_the_camera_pose_says(live, req
 def test_each_shipped_policy_answers_with_a_path_from_the_joints(live, request_json, cloud):
     cell = Cell.default()
     cell.set_object(points=cloud.astype(float))
-    for path in sorted(POLICY_DIR.glob("*.zip")):
+    shipped = sorted(POLICY_DIR.glob("*.zip")) + sorted(POLICY_DIR.glob("*.npz"))
+    assert any(p.suffix == ".npz" for p in shipped)  # the shape prior
+    for path in shipped:
         response = _post(live, {**request_json, "policy": path.stem})
         assert response.status_code == 200, response.text
         answer = response.json()
         q = np.asarray(answer["joint_path"]["q"])
         assert answer["policy"] == path.stem
-        assert answer["action_type"] == load_policy(path).action_type
+        own = load_policy(path).action_type if path.suffix == ".zip" else "3t1r"
+        assert answer["action_type"] == own
         assert np.allclose(q[0], request_json["joints"])
         assert cell.check_path(q, answer["turntable_deg"])
 
@@ -121,3 +126,26 @@ def test_flat_collinear_and_repeated_clouds_get_answers_and_the_server_stays_up(
         response = _post(live, {"points": points, "joints": q, "turntable_deg": 0.0})
         assert response.status_code in (200, 409), response.text
     assert httpx.get(f"{live.url}/health").status_code == 200
+
+
+def test_the_shape_prior_counts_the_views_scanned_as_seen(live):
+    """Its first view is the one that shows most of every library part; after scanning there,
+    the current pose counts as scanned (no ``scan_poses``: the same as naming it), and a view
+    named in ``scan_poses`` is never proposed again: what it sees counts as seen."""
+    station = SimulatedStation.generated(3, CameraModel.load().replace(binning=8))
+    first = _post(live, {"points": [], "joints": station.q.tolist(), "turntable_deg": 0.0,
+                         "scans_done": 0, "policy": "shape_prior"})  # fmt: skip
+    assert first.status_code == 200, first.text
+    a = first.json()
+    station.scan(np.asarray(a["joint_target"]), a["turntable_deg"])
+    here = {"joints": a["joint_target"], "turntable_deg": a["turntable_deg"]}
+    ask = {"points": np.asarray(station.cloud(2048)).tolist(), **here, "scans_done": 1,
+           "policy": "shape_prior"}  # fmt: skip
+    implicit, named = _post(live, ask), _post(live, {**ask, "scan_poses": [here]})
+    assert implicit.status_code == named.status_code == 200, (implicit.text, named.text)
+    b = named.json()
+    assert _without_timings(implicit.json()) == _without_timings(b)
+    assert b["view"] != a["view"]
+    also_b = {"joints": b["joint_target"], "turntable_deg": b["turntable_deg"]}
+    c = _post(live, {**ask, "scan_poses": [here, also_b]}).json()
+    assert c["view"] not in (a["view"], b["view"]), c["view"]

@@ -45,6 +45,10 @@ def _loc(response) -> list:
          ["body", "action_type"]),
         ('{"points": [], "joints": %s, "turntable_deg": 0, "colour": 1}', ["body", "colour"]),
         ('{"points": [', ["body"]),
+        ('{"points": [], "joints": %s, "turntable_deg": 0, "scan_poses": [{"joints": [0, 0], '
+         '"turntable_deg": 0}]}', ["body", "scan_poses", 0, "joints"]),
+        ('{"points": [], "joints": %s, "turntable_deg": 0, "scan_poses": [{"joints": [0, 0, 0, '
+         '0, 0, 0]}]}', ["body", "scan_poses", 0, "turntable_deg"]),
     ],
 )  # fmt: skip
 def test_malformed_json_is_refused_with_422_naming_the_field(client, raw, loc):
@@ -103,6 +107,9 @@ def test_an_unknown_media_type_is_a_415(client):
          ["query", "turntable_deg"]),
         (write_ply_points(np.zeros((3, 3))), {"joints": ",".join(map(str, Q_OK)),
                                              "turntable_deg": 0, "speed": 3}, ["query", "speed"]),
+        (write_ply_points(np.zeros((3, 3))), {"joints": ",".join(map(str, Q_OK)),
+                                             "turntable_deg": 0, "scan_poses": "[]"},
+         ["query", "scan_poses"]),
     ],
 )  # fmt: skip
 def test_malformed_ply_requests_are_422_naming_the_part(client, body, params, loc):

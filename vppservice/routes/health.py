@@ -77,7 +77,8 @@ def metrics(request: Request) -> Response:
     responses={503: {"model": ErrorResponse, "description": "still loading"}},
 )
 def policies(request: Request) -> list[PolicyInfo]:
-    """The decision policies on offer (learned ``.zip`` policies and the heuristic)."""
+    """The decision policies on offer (learned ``.zip`` policies, ``.pt`` scorers, ``.npz`` shape
+    priors and the heuristic)."""
     runtime = request.app.state.loader.get()
     return [
         PolicyInfo(

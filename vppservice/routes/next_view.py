@@ -126,10 +126,15 @@ def _from_json(
     return request.model_copy(update={"points": []}), points
 
 
+# fields a PLY request cannot carry as query parameters: the cloud is its body, and a list of
+# poses has no flat form (without it the current pose stands for the last scan's)
+_JSON_ONLY = ("points", "scan_poses")
+
+
 def _from_ply(
     body: bytes, query: Mapping[str, str], runtime: Runtime, model: type[Model]
 ) -> tuple[Model, np.ndarray]:
-    allowed = tuple(name for name in model.model_fields if name != "points")
+    allowed = tuple(name for name in model.model_fields if name not in _JSON_ONLY)
     unknown = sorted(set(query) - set(allowed))
     if unknown:
         raise _invalid(("query", unknown[0]), f"unknown parameter; allowed {allowed}")
@@ -233,6 +238,17 @@ def ur_joints(parsed: ParsedRequest, runtime: Runtime) -> np.ndarray:
     return q
 
 
+def scan_poses(fields: NextViewRequest, q: np.ndarray) -> list[tuple[np.ndarray, float]]:
+    """Where the scans were taken from, in UR's joint order: the request's ``scan_poses``, or
+    else the current pose once a scan was taken (the controller asks after scanning there)."""
+    if fields.scan_poses is None:
+        return [(q, fields.turntable_deg)] if fields.scans_done > 0 else []
+    names = fields.joint_names or list(ARM_JOINTS)
+    at = [names.index(name) for name in ARM_JOINTS]
+    return [(np.asarray(pose.joints, dtype=np.float64)[at], pose.turntable_deg)
+            for pose in fields.scan_poses]  # fmt: skip
+
+
 def normalise(
     parsed: ParsedRequest, q: np.ndarray, runtime: Runtime, max_points: int
 ) -> NormalisedCloud:
@@ -292,7 +308,7 @@ def _answer(
     try:
         decision = runtime.decide(
             cloud.points_object, "object", q, fields.turntable_deg, fields.scans_done,
-            fields.policy, fields.action_type,
+            fields.policy, fields.action_type, scan_poses(fields, q),
         )  # fmt: skip
     except UnknownPolicyError as exc:
         raise _invalid((parsed.where, "policy"), str(exc)) from None

@@ -18,6 +18,7 @@ import sys
 import threading
 import time
 
+import numpy as np
 from fastapi import APIRouter, Query, Request, Response
 from fastapi.exceptions import RequestValidationError
 from pydantic import ValidationError
@@ -160,9 +161,13 @@ def _scan(
         if len(cloud.points_object):
             session.voxels.add(cloud.points_object)
             session.scans_done += 1
+        poses = [(np.asarray(r["joints"]), r["turntable_deg"]) for r in session.history
+                 if r["cloud"]["used"]]  # fmt: skip
+        if len(cloud.points_object):
+            poses.append((q, fields.turntable_deg))
         decision = runtime.decide(
             session.voxels.centroids(), "object", q, fields.turntable_deg, session.scans_done,
-            session.policy, session.action_type,
+            session.policy, session.action_type, poses,
         )  # fmt: skip
         record = ScanRecordOut(
             scan=len(session.history),
