@@ -170,6 +170,7 @@ class ShapePrior:
         self.n_turns = config.grid.n_turntable
         self.step_deg = 360.0 / self.n_turns
         self._trees = [cKDTree(p) for p in self.points]
+        self._camera_offsets: tuple[bytes | None, np.ndarray] = (None, np.empty((0, 3)))
         self._rotations = [_rz(-self.step_deg * k).T for k in range(self.n_turns)]
         self._uniform = self._expected([Hypothesis(h, 0, 0.0, 1.0) for h in range(len(self.sets))],
                                        None, ())  # fmt: skip
@@ -279,16 +280,22 @@ class ShapePrior:
         cloud = np.asarray(points_object, dtype=np.float64).reshape(-1, 3)
         rng = np.random.default_rng(0)
         fit = cloud[rng.permutation(len(cloud))[: cfg.fit_points]]
-        # the cloud turned back by k table steps, into each rendered set's frame
-        turned = [fit @ r for r in self._rotations]
+        # the cloud turned back by k table steps, into each rendered set's frame: (K, n, 3)
+        turned = np.stack([fit @ r for r in self._rotations])
 
-        def score(h: int, k: int, n: int) -> float:
-            d, _ = self._trees[h].query(turned[k][:n])
-            return float(np.minimum(d, cfg.fit_clip_m).mean())
+        def fits(h: int, steps: np.ndarray, n: int) -> np.ndarray:
+            """Fit of set h turned by each of ``steps``, on the first n points (one query)."""
+            d, _ = self._trees[h].query(turned[steps, :n].reshape(-1, 3),
+                                        distance_upper_bound=cfg.fit_clip_m)  # fmt: skip
+            return np.minimum(d, cfg.fit_clip_m).reshape(len(steps), -1).mean(axis=1)
 
-        pairs = list(itertools.product(range(len(self.sets)), range(self.n_turns)))
-        screened = sorted(pairs, key=lambda hk: score(*hk, cfg.screen_points))
-        fitted = sorted((score(h, k, cfg.fit_points), h, k) for h, k in screened[: cfg.screen_keep])
+        every = np.arange(self.n_turns)
+        screen = np.stack([fits(h, every, cfg.screen_points) for h in range(len(self.sets))])
+        keep = np.argsort(screen, axis=None, kind="stable")[: cfg.screen_keep]
+        fitted = sorted(
+            (float(fits(h, np.array([k]), cfg.fit_points)[0]), int(h), int(k))
+            for h, k in zip(*np.unravel_index(keep, screen.shape), strict=True)
+        )
         best = fitted[0][0]
         return [Hypothesis(h, k, s, math.exp(-(s - best) / cfg.tau_m))
                 for s, h, k in fitted[: cfg.top_k]]  # fmt: skip
@@ -363,7 +370,14 @@ class ShapePrior:
         """
         if not len(T_object_scans):
             return []
-        cameras = np.array([_T_object_camera(cell, v, centre)[:3, 3] for v in self.views])
+        # a candidate's camera sits at a fixed offset from the look-at centre (on the table's
+        # axis): the offsets are computed once per station
+        key = (np.asarray(cell.T_base_turntable).tobytes(), self.seat.tobytes())
+        if self._camera_offsets[0] != key:
+            zero = np.zeros(3)
+            offsets = np.array([_T_object_camera(cell, v, zero)[:3, 3] for v in self.views])
+            self._camera_offsets = (key, offsets)
+        cameras = self._camera_offsets[1] + np.asarray(centre, dtype=np.float64)
         taken = []
         for T in T_object_scans:
             distance = np.linalg.norm(cameras - np.asarray(T)[:3, 3], axis=1)
