@@ -12,6 +12,7 @@ import pytest
 import torch
 import trimesh
 
+from agents.build_prior import main as vpp_build_prior
 from agents.cell.cli import main as vpp_cell
 from agents.cli_checks import package_version
 from agents.distill import main as vpp_distill
@@ -35,6 +36,7 @@ COMMANDS = {
     "vpp-train-scorer": vpp_train_scorer,
     "vpp-train-yaw": vpp_train_yaw,
     "vpp-distill": vpp_distill,
+    "vpp-build-prior": vpp_build_prior,
     "vppservice": vppservice,
     "vpp": vpp,
 }
@@ -106,6 +108,7 @@ def test_an_unwritable_eval_output_is_refused_before_any_episode(blocked, capsys
         ("vpp-scan", ["render", "MESH", "BLOCKED/cov.png"]),
         ("vpp-train", ["--steps", "10", "--out", "BLOCKED"]),
         ("vpp", ["demo", "--out", "BLOCKED"]),
+        ("vpp-build-prior", ["--out", "BLOCKED/prior.npz"]),
     ],
 )
 def test_unwritable_outputs_are_refused_with_one_line(command, argv, blocked, mm_mesh, capsys):
@@ -136,6 +139,7 @@ def npy(tmp_path):
         ("vpp-train", ["--out", "OUT", "--init-from", "ZIP"], "not a zip archive"),
         ("vpp-scan", ["render", "MESH", "out.jpg"], "must end in .png"),
         ("vpp-cell", ["render", "out.jpg"], "must end in .png"),
+        ("vpp-build-prior", ["--out", "prior.zip"], "must end in .npz"),
     ],
 )
 def test_wrong_file_types_are_refused(

@@ -26,6 +26,7 @@ from pathlib import Path
 
 import pytest
 
+import agents.build_prior
 import agents.cell.cli
 import agents.distill
 import agents.evaluate
@@ -53,6 +54,7 @@ PARSERS: dict[str, Callable[[], argparse.ArgumentParser]] = {
     "vpp-train-scorer": agents.train_scorer._parser,
     "vpp-train-yaw": agents.train_yaw._parser,
     "vpp-distill": agents.distill._parser,
+    "vpp-build-prior": agents.build_prior._parser,
     "vppservice": vppservice.cli.build_parser,
     "vpp": vppservice.demo.build_parser,
 }

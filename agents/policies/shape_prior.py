@@ -79,8 +79,6 @@ class PriorConfig:
             ``screen_points`` of them, the best ``screen_keep`` are fitted with all.
         top_k: hypotheses the expected gain averages over.
         tau_m: softness of their weights, exp(-(fit - best fit) / tau_m).
-        inferred_view_share: with no record of the views taken (a stateless request), a
-            candidate whose visible samples the cloud explains to this share counts as taken.
         grid: the candidate views (set cover's grid).
     """
 
@@ -94,7 +92,6 @@ class PriorConfig:
     screen_keep: int = 40
     top_k: int = 5
     tau_m: float = 0.002
-    inferred_view_share: float = 0.7
     grid: SetCoverGrid = field(default_factory=SetCoverGrid)
 
     def __post_init__(self) -> None:
@@ -300,15 +297,16 @@ class ShapePrior:
         return [Hypothesis(h, k, s, math.exp(-(s - best) / cfg.tau_m))
                 for s, h, k in fitted[: cfg.top_k]]  # fmt: skip
 
-    def expected_gain(
-        self, points_object: np.ndarray, taken: Sequence[int] | None = None
-    ) -> np.ndarray:
+    def expected_gain(self, points_object: np.ndarray, taken: Sequence[int]) -> np.ndarray:
         """Expected new samples per candidate view (weighted over the likely hypotheses).
+
+        The views taken are needed, not only the cloud: a sample the best hypotheses have and
+        the part lacks is never explained by the cloud, and would draw the same view again and
+        again (inferring the views from the cloud failed the same way, docs/results.md).
 
         Args:
             points_object: (M, 3) observed points in the object frame [m] (M may be 0).
-            taken: indices (into ``views``) of the views scanned so far; None: not known (a
-                stateless request), inferred from the cloud.
+            taken: indices (into ``views``) of the views scanned so far.
 
         Returns:
             (V,) expected gains, in samples.
@@ -319,9 +317,8 @@ class ShapePrior:
         return self._expected(self.hypotheses(cloud), cloud, taken)
 
     def _expected(
-        self, hypotheses: Sequence[Hypothesis], cloud: np.ndarray | None,
-        taken: Sequence[int] | None,
-    ) -> np.ndarray:  # fmt: skip
+        self, hypotheses: Sequence[Hypothesis], cloud: np.ndarray | None, taken: Sequence[int]
+    ) -> np.ndarray:
         cfg = self.config
         tree = None if cloud is None else cKDTree(cloud)
         gain = np.zeros(len(self.views))
@@ -333,11 +330,7 @@ class ShapePrior:
                 placed = self.points[hyp.index] @ self._rotations[-hyp.steps % self.n_turns]
                 seen = tree.query(placed, distance_upper_bound=cfg.near_m)[0] <= cfg.near_m
             packed_seen = np.packbits(seen)
-            if taken is not None:
-                scanned: Sequence[int] = taken
-            else:
-                scanned = () if tree is None else self._inferred(masks, packed_seen)
-            for v in scanned:
+            for v in taken:
                 packed_seen |= masks[v]
             counts = _POPCOUNT[masks & ~packed_seen].sum(1)
             gain += hyp.weight * counts
@@ -348,15 +341,6 @@ class ShapePrior:
         (pose, t) of the turned part sees what (pose, t + steps) saw of the rendered one."""
         shaped = self.masks[hyp.index].reshape(-1, self.n_turns, self.masks.shape[-1])
         return np.roll(shaped, -hyp.steps, axis=1).reshape(self.masks.shape[1:])
-
-    def _inferred(self, masks: np.ndarray, packed_seen: np.ndarray) -> list[int]:
-        """Candidates whose visible samples the cloud already explains (views probably taken):
-        without them a sample the prior predicts but the part lacks would draw every view."""
-        total = _POPCOUNT[masks].sum(1)
-        explained = _POPCOUNT[masks & packed_seen].sum(1)
-        share = explained / np.maximum(total, 1)
-        big = total > 0.02 * self.config.n_samples
-        return np.flatnonzero((share >= self.config.inferred_view_share) & big).tolist()
 
     def nearest_views(
         self, cell: Cell, centre: np.ndarray, T_object_scans: Sequence[np.ndarray],
@@ -385,24 +369,22 @@ class ShapePrior:
                 taken.append(int(np.argmin(distance)))
         return taken
 
-    def ranking(self, points_object: np.ndarray, taken: Sequence[int] | None = None) -> np.ndarray:
+    def ranking(self, points_object: np.ndarray, taken: Sequence[int]) -> np.ndarray:
         """Candidate indices, best expected gain first (ties: the grid's order)."""
         return np.argsort(-self.expected_gain(points_object, taken), kind="stable")
 
 
 class ShapePriorPlanner:
     """The prior's best candidate the cell can reach (``Planner`` protocol); it remembers the
-    views it took, as a controller's session does.
+    views it took, as a service session does.
 
     Args:
         prior: the rendered library.
         name: the name in result tables.
-        remember: use the views taken (True) or infer them from the cloud (False, what a
-            stateless ``/next-view`` request does).
     """
 
-    def __init__(self, prior: ShapePrior, name: str = "shape_prior", remember: bool = True) -> None:
-        self.prior, self.name, self.remember = prior, name, remember
+    def __init__(self, prior: ShapePrior, name: str = "shape_prior") -> None:
+        self.prior, self.name = prior, name
         self._env: InspectEnv | None = None
         self._taken: list[int] = []
 
@@ -419,8 +401,7 @@ class ShapePriorPlanner:
         env = self._env
         if env is None:
             raise RuntimeError("call begin_episode() before act()")
-        taken = self._taken if self.remember else None
-        for k in self.prior.ranking(env.cloud(), taken):
+        for k in self.prior.ranking(env.cloud(), self._taken):
             view = self.prior.views[k]
             if env.can_take(view):
                 self._taken.append(int(k))
