@@ -169,8 +169,9 @@ class ShapePrior:
         self._trees = [cKDTree(p) for p in self.points]
         self._camera_offsets: tuple[bytes | None, np.ndarray] = (None, np.empty((0, 3)))
         self._rotations = [_rz(-self.step_deg * k).T for k in range(self.n_turns)]
-        self._uniform = self._expected([Hypothesis(h, 0, 0.0, 1.0) for h in range(len(self.sets))],
-                                       None, ())  # fmt: skip
+        # with no cloud, every rendering is as likely (all turns alike: the table turns them)
+        self._everyone = [Hypothesis(h, 0, 0.0, 1.0) for h in range(len(self.sets))]
+        self._uniform = self._expected(self._everyone, None, ())
 
     # --- building ----------------------------------------------------------------------------
 
@@ -312,8 +313,8 @@ class ShapePrior:
             (V,) expected gains, in samples.
         """
         cloud = np.asarray(points_object, dtype=np.float64).reshape(-1, 3)
-        if not len(cloud):
-            return self._uniform.copy()
+        if not len(cloud):  # nothing seen yet (or scans that saw nothing: not their views again)
+            return self._expected(self._everyone, None, taken) if taken else self._uniform.copy()
         return self._expected(self.hypotheses(cloud), cloud, taken)
 
     def _expected(

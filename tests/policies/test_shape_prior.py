@@ -146,3 +146,8 @@ def test_a_scan_pose_is_matched_to_the_candidate_it_was_taken_from(prior, statio
     far = np.eye(4)
     far[:3, 3] = [3.0, 0.0, 0.0]  # nowhere near a candidate: nothing counted as seen
     assert prior.nearest_views(cell, centre, [far]) == []
+
+
+def test_a_scan_that_saw_nothing_is_not_proposed_again(prior):
+    first = int(prior.ranking(np.empty((0, 3)), [])[0])
+    assert int(prior.ranking(np.empty((0, 3)), [first])[0]) != first
