@@ -4,6 +4,7 @@ error model, 500 for bugs, 503 only for overload, metrics, liveness, readiness, 
 from __future__ import annotations
 
 import asyncio
+import json
 import shutil
 import threading
 import time
@@ -191,6 +192,29 @@ def test_an_unlisted_tensor_file_is_refused_too(tmp_path):
     (folder / "ppo_dense_3t1r.yaw.pt").write_bytes(b"tensors")
     with pytest.raises(PolicyLockError, match=r"ppo_dense_3t1r\.yaw\.pt"):
         verify_policy_lock(folder)
+
+
+def test_an_unlisted_shape_prior_is_refused_and_the_shipped_one_is_locked(tmp_path):
+    """A shape prior's arrays unpickle no code either, but they steer the decisions."""
+    assert "shape_prior.npz" in verify_policy_lock(POLICY_DIR)
+    folder = _policy_copy(tmp_path)
+    shutil.copy(POLICY_DIR / LOCK_NAME, folder / LOCK_NAME)
+    (folder / "other_prior.npz").write_bytes(b"arrays")
+    with pytest.raises(PolicyLockError, match=r"other_prior\.npz"):
+        verify_policy_lock(folder)
+
+
+def test_a_shape_prior_rendered_for_another_scanner_is_not_served(tmp_path):
+    folder = _policy_copy(tmp_path)
+    record = json.loads((POLICY_DIR / "shape_prior.json").read_text())
+    record["camera"] = "zivid2_m70"
+    (folder / "shape_prior.json").write_text(json.dumps(record))
+    shutil.copy(POLICY_DIR / "shape_prior.npz", folder / "shape_prior.npz")
+    app = create_app(ServiceSettings(cells=1, policy_dir=folder, allow_unlocked_policies=True))
+    with TestClient(app) as client:
+        assert app.state.loader.wait(120.0), app.state.loader.error
+        names = [p["name"] for p in client.get("/policies").json()]
+    assert "ppo_dense_3t1r" in names and "shape_prior" not in names
 
 
 def test_the_service_does_not_load_an_unlocked_policy_folder_and_says_why(tmp_path):
