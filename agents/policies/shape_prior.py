@@ -90,8 +90,8 @@ class PriorConfig:
     fit_points: int = 400
     screen_points: int = 64
     screen_keep: int = 40
-    top_k: int = 5
-    tau_m: float = 0.002
+    top_k: int = 10
+    tau_m: float = 0.003
     grid: SetCoverGrid = field(default_factory=SetCoverGrid)
 
     def __post_init__(self) -> None:
