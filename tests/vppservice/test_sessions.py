@@ -15,9 +15,10 @@ import pytest
 import redis
 from fastapi.testclient import TestClient
 
-from agents.scanner import VoxelGrid
+from agents.scanner import CameraModel, VoxelGrid
 from vppservice.app import create_app
 from vppservice.client import AsyncVppClient, ServiceCallError, VppClient
+from vppservice.demo import SimulatedStation
 from vppservice.server import ServiceProcess, free_port
 from vppservice.sessions import (
     MemoryStore,
@@ -218,3 +219,20 @@ def test_two_workers_and_a_replica_share_sessions_through_redis(redis_url, stati
                 return answer.scans_done
 
         assert asyncio.run(the_async_client()) == 1
+
+
+def test_a_shape_prior_session_never_proposes_a_view_it_scanned_again(app_client):
+    """The session passes its scans' poses to the shape prior: what they saw counts as seen."""
+    station = SimulatedStation.generated(3, CameraModel.load().replace(binning=8))
+    sid = app_client.post("/sessions", json={"policy": "shape_prior"}).json()["session_id"]
+    q, deg, points, views = station.q.tolist(), 0.0, [], []
+    for _ in range(3):
+        answer = app_client.post(f"/sessions/{sid}/scans", json={
+            "points": points, "frame": "object", "joints": q, "turntable_deg": deg})  # fmt: skip
+        assert answer.status_code == 200, answer.text
+        views.append(answer.json()["view"])
+        q, deg = answer.json()["joint_target"], answer.json()["turntable_deg"]
+        station.scan(np.asarray(q), deg)
+        newest = station.clouds[-1]  # a session is sent only its newest scan
+        points = newest[:: max(1, len(newest) // 2000)].tolist()
+    assert views[1] != views[0] and views[2] not in views[:2], views
