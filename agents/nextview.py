@@ -513,8 +513,7 @@ def decide(
             )
     with clock("policy"):
         if getattr(policy, "reads_cloud", False):
-            T_object_scans = [np.linalg.solve(cell.T_base_object(t), cell.fk(np.asarray(q)))
-                              for q, t in scan_poses]  # fmt: skip
+            T_object_scans = [cell.fk_object(np.asarray(q), t) for q, t in scan_poses]
             raw = policy.propose_cloud(cell, points, centre, T_object_scans, mapper)
         else:
             raw = policy.propose(obs, scans_done, mapper)

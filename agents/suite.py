@@ -13,7 +13,7 @@ plays their held-out split (by seed), which no shipped policy was trained on.
 from __future__ import annotations
 
 import json
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -25,18 +25,15 @@ from agents.assets import cache_dir
 from agents.baselines import (
     FixedPlan,
     FixedPlanner,
-    HeuristicPlanner,
     OptimalPlanner,
     Planner,
-    RandomPlanner,
-    SetCoverPlanner,
     plan_fixed_sequence,
 )
 from agents.cycle_time import CycleTimeModel
 from agents.decision_spread import plot_decision_spread, spread_markdown, spread_table
 from agents.env.motors import split_of
 from agents.env.placement import NOMINAL, PLACEMENTS, Placement, PlacementDistribution
-from agents.evaluate import EpisodeRecord, markdown_table, mean_std, run_episode
+from agents.evaluate import EpisodeRecord, make_planner, markdown_table, mean_std, run_episode
 from agents.process_pool import torch_safe_pool
 from motorgen.export import atomic_write, figure_png
 from motorgen.generate import GenerationOptions
@@ -164,26 +161,12 @@ class _Job:
 
 
 def _make_planner(name: str, job: _Job) -> Planner:
+    """The job's own fixed plan and optimal time limit; any other agent as ``vpp-eval`` makes it."""
     if name == "fixed" and job.plan is not None:
         return FixedPlanner(job.plan)
     if name == "optimal":
         return OptimalPlanner(time_limit_s=job.time_limit_s)
-    simple: dict[str, Callable[[], Planner]] = {
-        "random": RandomPlanner, "heuristic": HeuristicPlanner, "setcover": SetCoverPlanner,
-    }  # fmt: skip
-    if name in simple:
-        return simple[name]()
-    if name.lower().endswith(".pt"):
-        from agents.policies.scorer import ScorerPlanner
-
-        return ScorerPlanner.load(name)
-    if name.lower().endswith(".npz"):
-        from agents.policies.shape_prior import ShapePriorPlanner
-
-        return ShapePriorPlanner.load(name)
-    from agents.policies import PolicyPlanner
-
-    return PolicyPlanner.load(name)
+    return make_planner(name)
 
 
 def _run_condition(job: _Job) -> list[EpisodeRecord]:

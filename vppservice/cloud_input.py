@@ -54,7 +54,7 @@ UNITS_M = {"m": 1.0, "mm": 1e-3}
 FRAMES: dict[str, Callable[[Cell, np.ndarray, float], np.ndarray]] = {
     "object": lambda cell, q, deg: np.eye(4),
     "base": lambda cell, q, deg: np.linalg.inv(cell.T_base_object(deg)),
-    "camera": lambda cell, q, deg: np.linalg.solve(cell.T_base_object(deg), cell.fk(q)),
+    "camera": lambda cell, q, deg: cell.fk_object(q, deg),
 }
 
 

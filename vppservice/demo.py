@@ -154,8 +154,7 @@ class SimulatedStation:
         (coverable basis)."""
         self.q = np.asarray(q, dtype=float)
         self.turntable_deg = float(turntable_deg)
-        T_base_object = self.cell.T_base_object(self.turntable_deg)
-        T_object_camera = np.linalg.solve(T_base_object, self.cell.fk(self.q))
+        T_object_camera = self.cell.fk_object(self.q, self.turntable_deg)
         scan = acquire(self.scene, T_object_camera, camera=self.camera, rng=self.rng)
         if len(scan.points):
             self.clouds.append(np.asarray(scan.points, dtype=np.float32))

@@ -198,6 +198,11 @@ class Cell:
         """4x4 T_base_camera (optical frame) at arm configuration q [rad]."""
         return self._frame(q, self._kin.camera_frame)
 
+    def fk_object(self, q: np.ndarray, turntable_deg: float) -> np.ndarray:
+        """4x4 T_object_camera (optical frame) at arm configuration q [rad] with the table at
+        turntable_deg [deg]: where a scan taken there looks from, in the part's frame."""
+        return np.linalg.solve(self.T_base_object(turntable_deg), self.fk(q))
+
     def fk_flange(self, q: np.ndarray) -> np.ndarray:
         """4x4 T_base_flange (tool0) at arm configuration q [rad]."""
         return self._frame(q, self._kin.flange_frame)

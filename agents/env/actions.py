@@ -25,6 +25,7 @@ __all__ = [
     "TURNTABLE_MODES",
     "ActionMapper",
     "T_base_camera",
+    "T_object_camera",
     "T_turntable_object0",
     "View",
     "ViewRanges",
@@ -182,6 +183,12 @@ def T_base_camera(cell: Cell, view: View, p_object_centre_m: np.ndarray) -> np.n
     """
     lookat = p_turntable_lookat(cell, p_object_centre_m)
     return cell.T_base_turntable @ view.T_turntable_camera(lookat)
+
+
+def T_object_camera(cell: Cell, view: View, p_object_centre_m: np.ndarray) -> np.ndarray:
+    """The camera pose a view asks for, in the object frame at the view's table angle."""
+    T_base_object = cell.T_base_object(view.turntable_deg)
+    return np.linalg.solve(T_base_object, T_base_camera(cell, view, p_object_centre_m))
 
 
 # How an action's table component is read: as the table angle to turn to ("absolute", the

@@ -16,6 +16,7 @@ from agents.env.actions import (
     MAPPERS,
     TURNTABLE_MODES,
     T_base_camera,
+    T_object_camera,
     View,
     ViewRanges,
     absolute_view,
@@ -319,8 +320,7 @@ class InspectEnv(gym.Env):
 
     def T_object_camera(self, view: View) -> np.ndarray:
         """The camera pose a view asks for, in the object frame at the view's table angle."""
-        T_base_object = self.cell.T_base_object(view.turntable_deg)
-        return np.linalg.solve(T_base_object, self.T_base_camera(view))
+        return T_object_camera(self.cell, view, self.assets.p_object_centre)
 
     def visible_mask(self, view: View) -> np.ndarray | None:
         """Coverage samples a view would capture if the cell can reach it, else None (an oracle).

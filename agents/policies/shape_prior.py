@@ -40,7 +40,7 @@ from scipy.spatial import cKDTree
 from tqdm import tqdm
 
 from agents.baselines.setcover import SetCoverGrid
-from agents.env.actions import T_base_camera, View, ViewRanges
+from agents.env.actions import T_object_camera, View, ViewRanges
 from agents.env.observation import p_object_centre
 from agents.env.placement import POSES, Placement
 from agents.frames import rot_z
@@ -127,12 +127,6 @@ def _rz(deg: float) -> np.ndarray:
     return rot_z(deg)[:3, :3]
 
 
-def _T_object_camera(cell: Cell, view: View, centre: np.ndarray) -> np.ndarray:
-    """The camera pose of ``view`` in the object frame, looking at ``centre``."""
-    T_base_object = cell.T_base_object(view.turntable_deg)
-    return np.linalg.solve(T_base_object, T_base_camera(cell, view, centre))
-
-
 class ShapePrior:
     """The rendered library: per (part, pose, sub-yaw) set, its samples and what each candidate
     view sees of them.
@@ -203,7 +197,7 @@ class ShapePrior:
             coverage = Coverage(placed, n_samples=config.n_samples, seed=0, camera=camera,
                                 scene=RayScene(placed))  # fmt: skip
             centre = p_object_centre(placed.vertices)  # where the cell would look for this part
-            seen = [coverage.visible_mask(_T_object_camera(cell, v, centre)) for v in views]
+            seen = [coverage.visible_mask(T_object_camera(cell, v, centre)) for v in views]
             points.append(coverage.points.astype(np.float32))
             masks.append(np.packbits(np.asarray(seen, dtype=bool), axis=1))
             sets.append((part_id, pose, float(yaw)))
@@ -360,7 +354,7 @@ class ShapePrior:
         key = (np.asarray(cell.T_base_turntable).tobytes(), self.seat.tobytes())
         if self._camera_offsets[0] != key:
             zero = np.zeros(3)
-            offsets = np.array([_T_object_camera(cell, v, zero)[:3, 3] for v in self.views])
+            offsets = np.array([T_object_camera(cell, v, zero)[:3, 3] for v in self.views])
             self._camera_offsets = (key, offsets)
         cameras = self._camera_offsets[1] + np.asarray(centre, dtype=np.float64)
         taken = []

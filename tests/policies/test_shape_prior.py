@@ -7,7 +7,7 @@ import pytest
 from agents.build_prior import library_parts, main
 from agents.cell import Cell
 from agents.env import make_env
-from agents.env.actions import T_base_camera, ViewRanges
+from agents.env.actions import T_base_camera, T_object_camera, ViewRanges
 from agents.env.observation import p_object_centre
 from agents.env.placement import NOMINAL, Placement
 from agents.policies.load import PolicyError
@@ -16,7 +16,6 @@ from agents.policies.shape_prior import (
     PriorConfig,
     ShapePrior,
     ShapePriorPlanner,
-    _T_object_camera,
 )
 from agents.scanner import CameraModel, acquire
 from agents.scanner.coverage import Coverage
@@ -55,7 +54,7 @@ def test_a_part_turned_by_table_steps_shows_each_view_what_its_rolled_masks_say(
     rolled = np.unpackbits(prior._turned_masks(Hypothesis(1, 2, 0.0, 1.0)), axis=1)
     rng = np.random.default_rng(0)
     some = rng.choice(len(prior.views), 40, replace=False)
-    rendered = [coverage.visible_mask(_T_object_camera(cell, prior.views[v], centre)) for v in some]
+    rendered = [coverage.visible_mask(T_object_camera(cell, prior.views[v], centre)) for v in some]
     assert np.asarray(rendered).any(axis=1).sum() > 10  # views that see something
     np.testing.assert_array_equal(rolled[some, : CONFIG.n_samples], np.asarray(rendered))
 
@@ -69,7 +68,7 @@ def test_one_scan_of_a_library_part_tells_which_part_and_how_it_lies(
     part_id = prior.sets[0][0]
     mesh = placement.apply(meshes[part_id])
     view = prior.views[int(np.argmax(prior._uniform))]  # the prior's first view
-    scan = acquire(mesh, _T_object_camera(cell, view, p_object_centre(mesh.vertices)), camera)
+    scan = acquire(mesh, T_object_camera(cell, view, p_object_centre(mesh.vertices)), camera)
     best = prior.hypotheses(scan.points)[0]
     found_id, pose, sub = prior.sets[best.index]
     yaw = (sub + best.steps * prior.step_deg) % 360.0
@@ -139,8 +138,7 @@ def test_a_scan_pose_is_matched_to_the_candidate_it_was_taken_from(prior, statio
         view = prior.views[k]
         solutions = cell.ik(T_base_camera(cell, view, centre))
         assert solutions, view
-        T_object_scan = np.linalg.solve(cell.T_base_object(view.turntable_deg),
-                                        cell.fk(solutions[0]))  # fmt: skip
+        T_object_scan = cell.fk_object(solutions[0], view.turntable_deg)
         found += prior.nearest_views(cell, centre, [T_object_scan])
     assert found == [5, 100, 250]
     far = np.eye(4)

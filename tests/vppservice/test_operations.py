@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import asyncio
 import json
+import re
 import shutil
 import threading
 import time
@@ -169,7 +170,7 @@ def _policy_copy(tmp_path, name: str = "ppo_dense_3t1r"):
 
 def test_the_shipped_policies_match_their_lock_file():
     hashes = verify_policy_lock(POLICY_DIR)
-    assert {"ppo_dense_3t1r.zip", "ppo_dense_3t3r.zip"} <= set(hashes)
+    assert {"ppo_dense_3t1r.zip", "ppo_dense_3t3r.zip", "shape_prior.npz"} <= set(hashes)
 
 
 def test_an_unlisted_or_changed_policy_file_is_refused_unless_allowed(tmp_path):
@@ -185,22 +186,14 @@ def test_an_unlisted_or_changed_policy_file_is_refused_unless_allowed(tmp_path):
     assert verify_policy_lock(folder, allow_unlocked=True)["ppo_dense_3t1r.zip"]
 
 
-def test_an_unlisted_tensor_file_is_refused_too(tmp_path):
-    """Scorers and yaw estimators (``.pt``) unpickle no code, but they steer the decisions."""
+@pytest.mark.parametrize("name", ["ppo_dense_3t1r.yaw.pt", "other_prior.npz"])
+def test_an_unlisted_tensor_or_array_file_is_refused_too(tmp_path, name):
+    """Scorers and yaw estimators (``.pt``) and shape priors (``.npz``) unpickle no code, but
+    they steer the decisions."""
     folder = _policy_copy(tmp_path)
     shutil.copy(POLICY_DIR / LOCK_NAME, folder / LOCK_NAME)
-    (folder / "ppo_dense_3t1r.yaw.pt").write_bytes(b"tensors")
-    with pytest.raises(PolicyLockError, match=r"ppo_dense_3t1r\.yaw\.pt"):
-        verify_policy_lock(folder)
-
-
-def test_an_unlisted_shape_prior_is_refused_and_the_shipped_one_is_locked(tmp_path):
-    """A shape prior's arrays unpickle no code either, but they steer the decisions."""
-    assert "shape_prior.npz" in verify_policy_lock(POLICY_DIR)
-    folder = _policy_copy(tmp_path)
-    shutil.copy(POLICY_DIR / LOCK_NAME, folder / LOCK_NAME)
-    (folder / "other_prior.npz").write_bytes(b"arrays")
-    with pytest.raises(PolicyLockError, match=r"other_prior\.npz"):
+    (folder / name).write_bytes(b"data")
+    with pytest.raises(PolicyLockError, match=re.escape(name)):
         verify_policy_lock(folder)
 
 
