@@ -27,7 +27,8 @@ __all__ = ["library_parts", "main"]
 
 
 def library_parts(folders: Sequence[Path], per_folder: int) -> list[tuple[str, object]]:
-    """(part id, mesh) of the first ``per_folder`` training parts of each folder.
+    """(part id, mesh) of the first ``per_folder`` training parts of each folder; a part's id
+    is ``<folder name>/<motor id>`` (two motorgen runs both have a ``motor_0003``).
 
     Raises:
         MotorSetError: a folder is missing or has no training part.
@@ -36,7 +37,7 @@ def library_parts(folders: Sequence[Path], per_folder: int) -> list[tuple[str, o
     for folder in folders:
         motors = MotorSet(folder, split="train")
         for index in range(min(per_folder, len(motors))):
-            parts.append((motors.entries[index].motor_id, motors.mesh(index)))
+            parts.append((f"{folder.name}/{motors.entries[index].motor_id}", motors.mesh(index)))
     return parts
 
 

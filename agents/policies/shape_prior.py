@@ -7,8 +7,8 @@ knows many: the training split of the product family, each lying on its side and
 every yaw. A scan's cloud says which of them the part in the clamp resembles and how it lies (the
 clipped mean distance of its points to each hypothesis' surface samples); the next view is the one
 with the largest expected new surface over the likely hypotheses, counting a hypothesis' samples
-as seen when the cloud explains them (a point within ``near_m``) or when a view already taken
-sees them. With no cloud yet, the first view is the one that shows most of every hypothesis at
+as seen when the cloud explains them (an observed point within 4-6 mm) or when a view already
+taken sees them. With no cloud yet, the first view is the one that shows most of every hypothesis at
 once. This is hypothesis-based next-best-view planning with a shape database (the idea of
 "view planning with object models from a database", discretised on set cover's candidates); the
 part in front of the cell is never given, only its family's training parts.
@@ -18,6 +18,12 @@ part turned by a further k table steps (30 deg each) shows candidate (pose, t) w
 part shows candidate (pose, t + k): the candidates' table angles are set cover's 12 steps, so a
 hypothesis' coverage masks are the rendered ones rolled by k (``tests/policies`` checks it
 against a rendering). 72 clampings per part cost 6 renderings.
+
+Fast enough to serve (~10 ms a decision on one core, against ~0.2 s with k-d trees): each part
+and pose carries a distance field (its samples' clipped distance at the corners of a 4 mm
+lattice, built once with the prior), so fitting the cloud to 1,440 clampings is array lookups:
+a screen on every second corner, then trilinear reads for the best 40. Whether the cloud
+explains a sample is one lookup in the cloud's dilated voxel grid.
 
 Files: ``<name>.npz`` (arrays only, read with ``allow_pickle=False``: no code runs on load) and
 ``<name>.json`` (the configuration, the parts and how it was built). The arrays depend on the
@@ -56,10 +62,10 @@ if TYPE_CHECKING:
     from agents.cell import Cell
     from agents.env import InspectEnv
 
-__all__ = ["Hypothesis", "PriorConfig", "ShapePrior", "ShapePriorPlanner"]
+__all__ = ["DistanceFields", "Hypothesis", "PriorConfig", "ShapePrior", "ShapePriorPlanner"]
 
-# popcount of every byte: gains are counted on bit-packed masks (a tenth of the memory)
-_POPCOUNT = np.unpackbits(np.arange(256, dtype=np.uint8)[:, None], axis=1).sum(1).astype(np.int32)
+# the arrays and keys a prior's files hold; 1 (session 7) had no distance fields
+FORMAT = 2
 
 
 @dataclass(frozen=True)
@@ -70,13 +76,19 @@ class PriorConfig:
         n_samples: surface samples per part and clamping (a multiple of 8: masks are bit-packed).
         sub_yaws_deg: the yaws rendered per part and pose, within one table step.
         poses: the clampings' poses (``agents.env.placement.POSES``).
-        near_m: a hypothesis' sample within this of an observed point counts as seen [m]
-            (the cloud is voxelised at 4 mm).
+        field_voxel_m: voxel of each part's distance field, sampled at voxel corners [m].
         fit_clip_m: a point's distance to a hypothesis counts at most this in its fit [m] (a
-            damaged or foreign feature must not veto an otherwise good match).
+            damaged or foreign feature must not veto an otherwise good match); the fields reach
+            this far beyond the part.
         fit_points: cloud points the fit uses (a seeded subset).
         screen_points, screen_keep: every hypothesis is screened with the first
-            ``screen_points`` of them, the best ``screen_keep`` are fitted with all.
+            ``screen_points`` of them on the fields at every ``screen_stride``-th corner, the
+            best ``screen_keep`` are fitted with all, interpolated.
+        screen_stride: corners skipped by the screen (2: a 2 x ``field_voxel_m`` lattice).
+        seen_voxel_m, seen_reach: a hypothesis' sample counts as seen when an observed point
+            lies in a voxel (of this size [m]) within ``seen_reach`` voxels of the sample's along
+            each axis: 3-6 mm at the defaults (the cloud is voxelised at 4 mm; 2 mm and 2 voxels
+            gave the same scans on validation parts, slower).
         top_k: hypotheses the expected gain averages over.
         tau_m: softness of their weights, exp(-(fit - best fit) / tau_m).
         grid: the candidate views (set cover's grid).
@@ -85,11 +97,14 @@ class PriorConfig:
     n_samples: int = 2048
     sub_yaws_deg: tuple[float, ...] = (0.0, 10.0, 20.0)
     poses: tuple[str, ...] = POSES
-    near_m: float = 0.006
+    field_voxel_m: float = 0.004
     fit_clip_m: float = 0.02
     fit_points: int = 400
     screen_points: int = 64
     screen_keep: int = 40
+    screen_stride: int = 2
+    seen_voxel_m: float = 0.003
+    seen_reach: int = 1
     top_k: int = 10
     tau_m: float = 0.003
     grid: SetCoverGrid = field(default_factory=SetCoverGrid)
@@ -102,6 +117,10 @@ class PriorConfig:
             raise ValueError(f"sub_yaws_deg {self.sub_yaws_deg} must lie in [0, {step:g})")
         if not self.poses or any(p not in POSES for p in self.poses):
             raise ValueError(f"poses {self.poses} must be from {POSES}")
+        if min(self.field_voxel_m, self.seen_voxel_m, self.fit_clip_m) <= 0.0:
+            raise ValueError("field_voxel_m, seen_voxel_m and fit_clip_m must be > 0")
+        if min(self.screen_stride, self.screen_points, self.screen_keep, self.top_k) < 1:
+            raise ValueError("screen_stride, screen_points, screen_keep and top_k must be >= 1")
 
     @classmethod
     def from_dict(cls, raw: dict[str, Any]) -> PriorConfig:
@@ -123,18 +142,90 @@ class Hypothesis(NamedTuple):
     weight: float
 
 
+class DistanceFields(NamedTuple):
+    """Each part-and-pose's distance to its nearest sample, clipped, at the corners of a voxel
+    lattice that all of them share (so one cloud voxelised once indexes every field).
+
+    ``values`` holds the fields one after the other, C order, in 1/255ths of the clip distance;
+    field g starts at ``offsets[g]``, spans ``shape[g]`` corners and its first corner is lattice
+    point ``origin[g]`` (x voxel = metres)."""
+
+    values: np.ndarray
+    origin: np.ndarray
+    shape: np.ndarray
+
+    @property
+    def offsets(self) -> np.ndarray:
+        return np.concatenate([[0], np.cumsum(self.shape.prod(axis=1))[:-1]]).astype(np.int64)
+
+    @classmethod
+    def of(cls, samples: np.ndarray, voxel_m: float, clip_m: float) -> DistanceFields:
+        """The fields of (G, S, 3) samples: exact distances at the corners (a k-d tree query)."""
+        values, origins, shapes = [], [], []
+        for points in np.asarray(samples, dtype=np.float64):
+            lo = np.floor((points.min(axis=0) - clip_m) / voxel_m).astype(np.int64)
+            hi = np.ceil((points.max(axis=0) + clip_m) / voxel_m).astype(np.int64)
+            shape = hi - lo + 1
+            axes = [voxel_m * (lo[i] + np.arange(shape[i])) for i in range(3)]
+            corners = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+            d = cKDTree(points).query(corners, distance_upper_bound=clip_m)[0]
+            values.append(np.rint(np.minimum(d, clip_m) * (255.0 / clip_m)).astype(np.uint8))
+            origins.append(lo)
+            shapes.append(shape)
+        return cls(np.concatenate(values), np.array(origins, np.int32), np.array(shapes, np.int32))
+
+
+class _Occupancy:
+    """The voxels (``seen_voxel_m``) within ``seen_reach`` voxels, along each axis, of an
+    observed point: a sample in one of them is explained by the cloud.
+
+    Points beyond ``bound`` (the library's reach plus the margin) explain no sample and are
+    left out, so a stray point cannot make the grid large.
+    """
+
+    def __init__(self, cloud: np.ndarray, config: PriorConfig, bound: tuple[float, float, float]):
+        self.voxel, r = config.seen_voxel_m, config.seen_reach
+        radius, z_lo, z_hi = bound
+        near = cloud[(np.hypot(cloud[:, 0], cloud[:, 1]) <= radius)
+                     & (cloud[:, 2] >= z_lo) & (cloud[:, 2] <= z_hi)]  # fmt: skip
+        at = np.floor(near / self.voxel).astype(np.int32)
+        self.lo = (at.min(axis=0) if len(at) else np.zeros(3, np.int32)) - r
+        at -= self.lo
+        self.n = (at.max(axis=0) if len(at) else np.zeros(3, np.int32)) + r + 1
+        grid = np.zeros(tuple(self.n), dtype=bool)
+        grid[at[:, 0], at[:, 1], at[:, 2]] = True
+        for axis in range(3):  # dilated by r along each axis in turn: a (2r + 1)^3 cube
+            src = grid.copy()
+            for shift in range(1, r + 1):
+                ahead, behind = [slice(None)] * 3, [slice(None)] * 3
+                ahead[axis], behind[axis] = slice(shift, None), slice(None, -shift)
+                grid[tuple(ahead)] |= src[tuple(behind)]
+                grid[tuple(behind)] |= src[tuple(ahead)]
+        self.flat = grid.ravel()
+
+    def covers(self, points: np.ndarray) -> np.ndarray:
+        """(S,) bool: which of (S, 3) points lie in a voxel near the cloud."""
+        at = np.floor(points * np.float32(1.0 / self.voxel)).astype(np.int32) - self.lo
+        inside = np.all((at >= 0) & (at < self.n), axis=-1)
+        flat = (at[:, 0] * self.n[1] + at[:, 1]) * self.n[2] + at[:, 2]
+        return self.flat[np.where(inside, flat, 0)] & inside
+
+
 def _rz(deg: float) -> np.ndarray:
     return rot_z(deg)[:3, :3]
 
 
 class ShapePrior:
-    """The rendered library: per (part, pose, sub-yaw) set, its samples and what each candidate
-    view sees of them.
+    """The rendered library: per part and pose, its samples and distance field; per (part,
+    pose, sub-yaw) set, what each candidate view sees of them.
 
     Args:
         config: how it was built.
-        points: (H, S, 3) float32 samples of each set, in the object frame as clamped [m].
-        masks: (H, V, S / 8) uint8, bit-packed: which samples candidate v sees.
+        points: (G, S, 3) float32 samples of each part-and-pose, in the object frame as clamped
+            at yaw 0 [m] (a set at sub-yaw y has them turned by y: sampling is seeded per face).
+        masks: (G x n_sub, V, S / 8) uint8, bit-packed: which samples candidate v sees; sets are
+            part-and-pose major, sub-yaw minor.
+        fields: the distance fields of ``points`` (``DistanceFields``).
         sets: per set, its part id, pose and sub-yaw.
         views: the V candidate views (absolute table angles).
         seat: the 4x4 T_turntable_object0 it was rendered for.
@@ -146,6 +237,7 @@ class ShapePrior:
         config: PriorConfig,
         points: np.ndarray,
         masks: np.ndarray,
+        fields: DistanceFields,
         sets: Sequence[tuple[str, str, float]],
         views: Sequence[View],
         seat: np.ndarray,
@@ -154,18 +246,54 @@ class ShapePrior:
         self.config = config
         self.points = np.asarray(points, dtype=np.float32)
         self.masks = np.asarray(masks, dtype=np.uint8)
+        self.fields = fields
         self.sets = [tuple(s) for s in sets]
         self.views = list(views)
         self.seat = np.asarray(seat, dtype=np.float64)
         self.camera = camera
         self.n_turns = config.grid.n_turntable
         self.step_deg = 360.0 / self.n_turns
-        self._trees = [cKDTree(p) for p in self.points]
+        n_sub = len(config.sub_yaws_deg)
+        self.n_sub = n_sub
+        # hypothesis yaw j of a part-and-pose: sub-yaw j % n_sub turned by j // n_sub steps
+        self._yaw_sub = np.tile(np.arange(n_sub), self.n_turns)
+        self._yaw_steps = np.repeat(np.arange(self.n_turns), n_sub)
+        yaws = np.asarray(config.sub_yaws_deg)[self._yaw_sub] + self.step_deg * self._yaw_steps
+        self._unturn = np.stack([_rz(-y).T for y in yaws]).astype(np.float32)  # row-vector form
+        self._turn = np.stack([_rz(y).T for y in yaws]).astype(np.float32)
+        self._offsets = fields.offsets
+        self._origin32 = fields.origin.astype(np.float32)
+        # how far a sample of any hypothesis can lie (any yaw), plus the seen margin
+        margin = (config.seen_reach + 1) * config.seen_voxel_m
+        radius = float(np.hypot(self.points[..., 0], self.points[..., 1]).max(initial=0.0))
+        self._bound = (radius + margin, float(self.points[..., 2].min(initial=0.0)) - margin,
+                       float(self.points[..., 2].max(initial=0.0)) + margin)  # fmt: skip
+        self._coarse, self._coarse_origin = self._screen_fields()
         self._camera_offsets: tuple[bytes | None, np.ndarray] = (None, np.empty((0, 3)))
-        self._rotations = [_rz(-self.step_deg * k).T for k in range(self.n_turns)]
         # with no cloud, every rendering is as likely (all turns alike: the table turns them)
         self._everyone = [Hypothesis(h, 0, 0.0, 1.0) for h in range(len(self.sets))]
         self._uniform = self._expected(self._everyone, None, ())
+
+    def _screen_fields(self) -> tuple[np.ndarray, np.ndarray]:
+        """(G, corners) every field on one coarse lattice (every ``screen_stride``-th corner) over
+        all of them, 255 outside a field: the screen indexes all fields with one array."""
+        stride, f = self.config.screen_stride, self.fields
+        lo = f.origin.min(axis=0) // stride
+        hi = -(-(f.origin + f.shape - 1).max(axis=0) // stride)
+        n = hi - lo + 1
+        coarse = np.full((len(f.shape), *n), 255, dtype=np.uint8)
+        for g, (origin, shape, offset) in enumerate(zip(f.origin, f.shape, self._offsets,
+                                                        strict=True)):  # fmt: skip
+            field_g = f.values[offset : offset + shape.prod()].reshape(shape)
+            coarse_at, fine_at = [], []
+            for axis in range(3):
+                c = np.arange(n[axis])
+                fine = stride * (lo[axis] + c) - origin[axis]
+                inside = (fine >= 0) & (fine < shape[axis])
+                coarse_at.append(c[inside])
+                fine_at.append(fine[inside])
+            coarse[g][np.ix_(*coarse_at)] = field_g[np.ix_(*fine_at)]
+        return coarse.reshape(len(f.shape), -1), np.stack([lo, n])
 
     # --- building ----------------------------------------------------------------------------
 
@@ -198,12 +326,14 @@ class ShapePrior:
                                 scene=RayScene(placed))  # fmt: skip
             centre = p_object_centre(placed.vertices)  # where the cell would look for this part
             seen = [coverage.visible_mask(T_object_camera(cell, v, centre)) for v in views]
-            points.append(coverage.points.astype(np.float32))
+            if yaw == config.sub_yaws_deg[0]:  # the part-and-pose's samples, back at yaw 0
+                points.append((coverage.points @ _rz(yaw)).astype(np.float32))
             masks.append(np.packbits(np.asarray(seen, dtype=bool), axis=1))
             sets.append((part_id, pose, float(yaw)))
+        fields = DistanceFields.of(np.stack(points), config.field_voxel_m, config.fit_clip_m)
         seat = cell.config.layout.T_turntable_object0
-        return cls(config, np.stack(points), np.stack(masks), sets, views, np.asarray(seat),
-                   camera.name)  # fmt: skip
+        return cls(config, np.stack(points), np.stack(masks), fields, sets, views,
+                   np.asarray(seat), camera.name)  # fmt: skip
 
     def save(self, path: Path, extra: dict[str, Any]) -> None:
         """``<name>.npz`` (arrays) and ``<name>.json`` (config, sets, views, ``extra``), both
@@ -211,9 +341,12 @@ class ShapePrior:
         import io
 
         buffer = io.BytesIO()
-        np.savez_compressed(buffer, points=self.points, masks=self.masks)
+        np.savez_compressed(buffer, points=self.points, masks=self.masks,
+                            field=self.fields.values, field_origin=self.fields.origin,
+                            field_shape=self.fields.shape)  # fmt: skip
         atomic_write(path, buffer.getvalue())
         record = {
+            "format": FORMAT,
             "config": asdict(self.config),
             "sets": self.sets,
             "views": [list(v) for v in self.views],
@@ -228,24 +361,40 @@ class ShapePrior:
         """Read ``<name>.npz`` and its ``<name>.json``.
 
         Raises:
-            PolicyError: either file is missing, unreadable or inconsistent with the other.
+            PolicyError: either file is missing, unreadable, of another format or inconsistent
+                with the other.
         """
         path = Path(path)
         try:
             record = json.loads(path.with_suffix(".json").read_text())
+            if record.get("format") != FORMAT:
+                found = record.get("format")
+                raise PolicyError(f"{path}: shape prior format {found!r}, this motorvpp reads "
+                                  f"{FORMAT}: rebuild it (vpp-build-prior)")  # fmt: skip
             with np.load(path, allow_pickle=False) as arrays:
                 points, masks = arrays["points"], arrays["masks"]
+                fields = DistanceFields(arrays["field"], arrays["field_origin"],
+                                        arrays["field_shape"])  # fmt: skip
             config = PriorConfig.from_dict(record["config"])
             views = [View(*v) for v in record["views"]]
-            prior = cls(config, points, masks, record["sets"], views, np.array(record["seat"]),
-                        record["camera"])  # fmt: skip
-        except (OSError, ValueError, KeyError, TypeError) as exc:
+            sets = record["sets"]
+        except PolicyError:
+            raise
+        except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
             raise PolicyError(f"{path}: not a shape prior (.npz beside its .json): {exc}") from exc
-        n_sets, n_views = len(prior.sets), len(views)
-        expected = (n_sets, n_views, config.n_samples // 8)
-        if points.shape != (n_sets, config.n_samples, 3) or masks.shape != expected:
-            raise PolicyError(f"{path}: arrays {points.shape} / {masks.shape} do not fit its json")
-        return prior
+        n_groups = len(sets) // len(config.sub_yaws_deg)
+        expected = (len(sets), len(views), config.n_samples // 8)
+        if (
+            points.shape != (n_groups, config.n_samples, 3)
+            or masks.shape != expected
+            or fields.shape.shape != (n_groups, 3)
+            or fields.origin.shape != (n_groups, 3)
+            or fields.values.shape != (int(fields.shape.astype(np.int64).prod(1).sum()),)
+        ):
+            raise PolicyError(f"{path}: arrays {points.shape} / {masks.shape} / fields "
+                              f"{fields.shape.shape} do not fit its json")  # fmt: skip
+        return cls(config, points, masks, fields, sets, views, np.array(record["seat"]),
+                   record["camera"])  # fmt: skip
 
     def check(self, cell: Cell, camera: CameraModel) -> None:
         """Refuse a cell whose seat, or a scanner, the prior was not rendered for.
@@ -265,32 +414,62 @@ class ShapePrior:
     def hypotheses(self, points_object: np.ndarray) -> list[Hypothesis]:
         """The ``top_k`` clampings of library parts that best explain the cloud, weighted.
 
+        A clamping's fit is the mean clipped distance of the cloud's points to its samples, read
+        from the part-and-pose's distance field with the cloud turned back by the clamping's
+        yaw: every part, pose and 10-deg yaw is screened on the coarse lattice, the best
+        ``screen_keep`` are read again with all fit points, interpolated.
+
         Args:
             points_object: (M, 3) observed points in the object frame [m], M >= 1.
         """
         cfg = self.config
-        cloud = np.asarray(points_object, dtype=np.float64).reshape(-1, 3)
-        rng = np.random.default_rng(0)
-        fit = cloud[rng.permutation(len(cloud))[: cfg.fit_points]]
-        # the cloud turned back by k table steps, into each rendered set's frame: (K, n, 3)
-        turned = np.stack([fit @ r for r in self._rotations])
-
-        def fits(h: int, steps: np.ndarray, n: int) -> np.ndarray:
-            """Fit of set h turned by each of ``steps``, on the first n points (one query)."""
-            d, _ = self._trees[h].query(turned[steps, :n].reshape(-1, 3),
-                                        distance_upper_bound=cfg.fit_clip_m)  # fmt: skip
-            return np.minimum(d, cfg.fit_clip_m).reshape(len(steps), -1).mean(axis=1)
-
-        every = np.arange(self.n_turns)
-        screen = np.stack([fits(h, every, cfg.screen_points) for h in range(len(self.sets))])
+        # a point metres away fits no hypothesis whether it is there or at 10 m (int32 indices)
+        cloud = np.clip(np.asarray(points_object, dtype=np.float32).reshape(-1, 3), -10.0, 10.0)
+        fit = cloud[np.random.default_rng(0).permutation(len(cloud))[: cfg.fit_points]]
+        unturned = fit[None] @ self._unturn  # (yaws, n, 3): the cloud in each yaw-0 frame
+        screen = self._screen(unturned[:, : cfg.screen_points])  # (G, yaws)
         keep = np.argsort(screen, axis=None, kind="stable")[: cfg.screen_keep]
-        fitted = sorted(
-            (float(fits(h, np.array([k]), cfg.fit_points)[0]), int(h), int(k))
-            for h, k in zip(*np.unravel_index(keep, screen.shape), strict=True)
-        )
-        best = fitted[0][0]
-        return [Hypothesis(h, k, s, math.exp(-(s - best) / cfg.tau_m))
-                for s, h, k in fitted[: cfg.top_k]]  # fmt: skip
+        group, yaw = np.unravel_index(keep, screen.shape)
+        fits = self._interpolated(group, unturned[yaw]).mean(axis=1)
+        order = np.argsort(fits, kind="stable")[: cfg.top_k]
+        best = fits[order[0]]
+        return [Hypothesis(int(group[o] * self.n_sub + self._yaw_sub[yaw[o]]),
+                           int(self._yaw_steps[yaw[o]]), float(fits[o]),
+                           math.exp(-(fits[o] - best) / cfg.tau_m)) for o in order]  # fmt: skip
+
+    def _screen(self, unturned: np.ndarray) -> np.ndarray:
+        """(G, yaws) mean clipped distance of (yaws, m, 3) points on the coarse lattice (nearest
+        corner)."""
+        lo, n = self._coarse_origin
+        step = self.config.field_voxel_m * self.config.screen_stride
+        at = np.rint(unturned / step).astype(np.int32) - lo.astype(np.int32)
+        inside = np.all((at >= 0) & (at < n), axis=-1)
+        flat = np.where(inside, (at[..., 0] * n[1] + at[..., 1]) * n[2] + at[..., 2], 0)
+        values = self._coarse[:, flat]  # (G, yaws, m)
+        values[:, ~inside] = 255
+        return values.mean(axis=-1, dtype=np.float32)
+
+    def _interpolated(self, group: np.ndarray, points: np.ndarray) -> np.ndarray:
+        """(K, n) clipped distances [m] of (K, n, 3) points to part-and-pose ``group`` (K,),
+        trilinear between the corners; a point outside the field is at the clip."""
+        f = self.fields
+        at = points / np.float32(self.config.field_voxel_m) - self._origin32[group][:, None, :]
+        corner = np.floor(at).astype(np.int32)
+        frac = at - corner
+        n = f.shape[group][:, None, :]
+        inside = np.all((corner >= 0) & (corner < n - 1), axis=-1)
+        np.clip(corner, 0, n - 2, out=corner)
+        sx, sy = n[..., 1] * n[..., 2], n[..., 2]
+        base = self._offsets[group][:, None] + corner[..., 0] * sx + corner[..., 1] * sy
+        base += corner[..., 2]
+        fx, fy, fz = frac[..., 0], frac[..., 1], frac[..., 2]
+        total = np.zeros(base.shape, dtype=np.float32)
+        for dx, wx in ((0, 1 - fx), (1, fx)):
+            for dy, wy in ((0, 1 - fy), (1, fy)):
+                at_xy = base + (dx * sx + dy * sy)
+                total += (wx * wy) * ((1 - fz) * f.values[at_xy] + fz * f.values[at_xy + 1])
+        total[~inside] = 255.0
+        return total * np.float32(self.config.fit_clip_m / 255.0)
 
     def expected_gain(self, points_object: np.ndarray, taken: Sequence[int]) -> np.ndarray:
         """Expected new samples per candidate view (weighted over the likely hypotheses).
@@ -314,22 +493,23 @@ class ShapePrior:
     def _expected(
         self, hypotheses: Sequence[Hypothesis], cloud: np.ndarray | None, taken: Sequence[int]
     ) -> np.ndarray:
-        cfg = self.config
-        tree = None if cloud is None else cKDTree(cloud)
-        gain = np.zeros(len(self.views))
-        for hyp in hypotheses:
-            # the set's samples and masks as this hypothesis lies: k steps further turned
-            masks = self._turned_masks(hyp)
-            seen = np.zeros(cfg.n_samples, dtype=bool)
-            if tree is not None:
-                placed = self.points[hyp.index] @ self._rotations[-hyp.steps % self.n_turns]
-                seen = tree.query(placed, distance_upper_bound=cfg.near_m)[0] <= cfg.near_m
-            packed_seen = np.packbits(seen)
-            for v in taken:
-                packed_seen |= masks[v]
-            counts = _POPCOUNT[masks & ~packed_seen].sum(1)
-            gain += hyp.weight * counts
-        return gain
+        # every hypothesis at once: its masks and samples as it lies (k steps further turned)
+        masks = np.stack([self._turned_masks(hyp) for hyp in hypotheses])  # (K, V, S / 8)
+        seen = np.zeros((len(hypotheses), masks.shape[-1]), dtype=np.uint8)
+        if cloud is not None:
+            near = _Occupancy(cloud, self.config, self._bound)
+            placed = np.stack([self.placed(hyp) for hyp in hypotheses]).reshape(-1, 3)
+            seen = np.packbits(near.covers(placed).reshape(len(hypotheses), -1), axis=1)
+        if len(taken):
+            seen |= np.bitwise_or.reduce(masks[:, list(taken)], axis=1)
+        new = masks & ~seen[:, None, :]
+        words = new.view(np.uint64) if new.shape[-1] % 8 == 0 else new  # fewer, wider counts
+        return np.array([hyp.weight for hyp in hypotheses]) @ np.bitwise_count(words).sum(axis=-1)
+
+    def placed(self, hyp: Hypothesis) -> np.ndarray:
+        """(S, 3) the samples of ``hyp`` as it lies (its part-and-pose turned by its yaw)."""
+        yaw = (hyp.index % self.n_sub) + self.n_sub * hyp.steps
+        return self.points[hyp.index // self.n_sub] @ self._turn[yaw]
 
     def _turned_masks(self, hyp: Hypothesis) -> np.ndarray:
         """(V, S / 8) masks of set ``hyp.index`` turned by ``hyp.steps`` table steps: candidate

@@ -149,3 +149,63 @@ def test_a_scan_pose_is_matched_to_the_candidate_it_was_taken_from(prior, statio
 def test_a_scan_that_saw_nothing_is_not_proposed_again(prior):
     first = int(prior.ranking(np.empty((0, 3)), [])[0])
     assert int(prior.ranking(np.empty((0, 3)), [first])[0]) != first
+
+
+def _exact_fits(prior, cloud):
+    """Brute force: every part-and-pose at every yaw, the mean clipped distance of the fit
+    points to its samples by a k-d tree (what the distance fields stand in for)."""
+    from scipy.spatial import cKDTree
+
+    from agents.frames import rot_z
+
+    cfg = prior.config
+    fit = cloud[np.random.default_rng(0).permutation(len(cloud))[: cfg.fit_points]]
+    n_sub = len(cfg.sub_yaws_deg)
+    fits = {}
+    for g, points in enumerate(prior.points):
+        tree = cKDTree(points)
+        for j in range(n_sub * prior.n_turns):
+            yaw = cfg.sub_yaws_deg[j % n_sub] + prior.step_deg * (j // n_sub)
+            d = tree.query(fit @ rot_z(yaw)[:3, :3], distance_upper_bound=cfg.fit_clip_m)[0]
+            fits[g, j] = float(np.minimum(d, cfg.fit_clip_m).mean())
+    return fits
+
+
+def test_the_distance_fields_fit_a_cloud_as_the_samples_themselves_do(prior, meshes, station):
+    """The fit read from the fields (screened, then interpolated) must find the clamping an
+    exact fit finds, with nearly its value: fails on a swapped axis, a wrong origin or a yaw
+    turned the wrong way."""
+    cell, camera, _ = station
+    part_id = prior.sets[0][0]
+    for placement in (Placement(yaw_deg=130.0), Placement(yaw_deg=20.0, pose="standing")):
+        mesh = placement.apply(meshes[part_id])
+        view = prior.views[int(np.argmax(prior._uniform))]
+        cloud = acquire(mesh, T_object_camera(cell, view, p_object_centre(mesh.vertices)),
+                        camera).points  # fmt: skip
+        exact = _exact_fits(prior, cloud)
+        (g, j), best = min(exact.items(), key=lambda item: item[1])
+        found = prior.hypotheses(cloud)[0]
+        assert (found.index // prior.n_sub, found.index % prior.n_sub + prior.n_sub * found.steps) \
+            == (g, j)  # fmt: skip
+        assert abs(found.fit_m - best) < 0.0015, (found.fit_m, best)
+
+
+def test_a_stray_point_far_away_neither_breaks_nor_bloats_a_decision(prior):
+    cloud = prior.placed(Hypothesis(0, 3, 0.0, 1.0))[:300].astype(np.float64)
+    stray = np.vstack([cloud, [[1e6, -1e6, 5e5]], [[3.0, 0.0, 0.0]]])
+    gain = prior.expected_gain(stray, [1])
+    assert np.isfinite(gain).all() and gain.max() > 0
+    np.testing.assert_array_equal(np.argsort(-gain)[:5], np.argsort(-prior.expected_gain(
+        cloud, [1]))[:5])  # fmt: skip
+
+
+def test_a_prior_of_the_earlier_format_is_refused_with_the_way_out(prior, tmp_path):
+    import json
+
+    path = tmp_path / "old.npz"
+    prior.save(path, {})
+    record = json.loads(path.with_suffix(".json").read_text())
+    record["format"] = 1
+    path.with_suffix(".json").write_text(json.dumps(record))
+    with pytest.raises(PolicyError, match="format 1.*rebuild"):
+        ShapePrior.load(path)
