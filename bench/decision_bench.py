@@ -9,7 +9,7 @@ path planning), median and p95 over the decisions after the first (the first see
 after one inspection of another station that is not counted (a worker's first decision pays
 numpy's and the policy's one-off set-up, ~0.1 s for the shape prior).
 
-    .venv/bin/python bench/decision_bench.py [--scans 5]
+    .venv/bin/python bench/decision_bench.py [--scans 5] [--policies shape_prior,ppo_dense_3t1r]
 
 Target (issue 12): decision (encode + policy) <= 5 ms p95 on one core.
 """
@@ -50,8 +50,11 @@ def _inspect(cell: Cell, policy, camera: CameraModel, ranges: ViewRanges, seed: 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--scans", type=int, default=5, help="decisions per inspection")
+    parser.add_argument("--scans", type=int, default=5, help="decisions per inspection (>= 2)")
+    parser.add_argument("--policies", help="comma-separated policy names (default: every one)")
     args = parser.parse_args()
+    if args.scans < 2:
+        parser.error(f"--scans {args.scans}: the first decision sees no cloud, so at least 2")
     pin_torch_threads(1)
     camera = CameraModel.load()
     ranges = ViewRanges(r_m=(camera.min_distance_m, camera.max_distance_m))
@@ -59,7 +62,13 @@ def main() -> None:
     print(f"decisions {args.scans - 1} x {len(SEEDS)} stations per policy, one torch thread")
     print("| policy | kind | policy stage p50 / p95 [ms] | whole decision p50 / p95 [ms] |")
     print("|---|---|---|---|")
-    for name, policy in discover_policies(camera, ranges).items():
+    policies = discover_policies(camera, ranges)
+    names = args.policies.split(",") if args.policies else list(policies)
+    unknown = sorted(set(names) - set(policies))
+    if unknown:
+        parser.error(f"--policies: {unknown} not among {sorted(policies)}")
+    for name in names:
+        policy = policies[name]
         _inspect(cell, policy, camera, ranges, WARM_UP_SEED, 2)
         rows = [t for seed in SEEDS for t in _inspect(cell, policy, camera, ranges, seed,
                                                       args.scans)]  # fmt: skip

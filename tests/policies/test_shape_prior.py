@@ -207,5 +207,24 @@ def test_a_prior_of_the_earlier_format_is_refused_with_the_way_out(prior, tmp_pa
     record = json.loads(path.with_suffix(".json").read_text())
     record["format"] = 1
     path.with_suffix(".json").write_text(json.dumps(record))
-    with pytest.raises(PolicyError, match="format 1.*rebuild"):
+    with pytest.raises(PolicyError, match=r"format 1.*rebuild"):
         ShapePrior.load(path)
+
+
+def test_the_decision_bench_prints_the_shipped_priors_decision_time():
+    """``bench/decision_bench.py`` (the figures of docs/results.md) runs, short, and refuses a
+    policy it does not know."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    bench = Path(__file__).resolve().parents[2] / "bench" / "decision_bench.py"
+    run = subprocess.run([sys.executable, str(bench), "--scans", "2", "--policies", "shape_prior"],
+                         capture_output=True, text=True, timeout=600)  # fmt: skip
+    assert run.returncode == 0, run.stderr[-2000:]
+    row = next(line for line in run.stdout.splitlines() if line.startswith("| shape_prior |"))
+    stage, total = (cell.split(" / ") for cell in row.strip("|").split("|")[2:4])
+    assert 0.0 < float(stage[0]) <= float(total[0])
+    bad = subprocess.run([sys.executable, str(bench), "--policies", "nope"],
+                         capture_output=True, text=True, timeout=600)  # fmt: skip
+    assert bad.returncode == 2 and "nope" in bad.stderr
