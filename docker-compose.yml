@@ -23,7 +23,7 @@ services:
       VPP_PORT: ${VPP_PORT:-8000}
       VPP_WORKERS: ${VPP_WORKERS:-2}
       VPP_CELLS: "2"
-      VPP_POLICY: ${VPP_POLICY:-ppo_dense_3t1r}   # a shipped policy; "heuristic" needs no file
+      VPP_POLICY: ${VPP_POLICY:-shape_prior}   # a shipped policy; "heuristic" needs no file
       VPP_LOG_LEVEL: ${VPP_LOG_LEVEL:-info}
       VPP_SESSION_STORE: redis://redis:6379/0   # 2 workers: sessions must be shared
     volumes:

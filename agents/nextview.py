@@ -70,9 +70,12 @@ __all__ = [
 ]
 
 POLICY_DIR = asset_path("policies")
-# The policy the service and the demo use when none is named: the shipped PPO policy
-# (assets/policies/ppo_dense_3t1r.md); "heuristic" is the fixed stand-in. One line, or VPP_POLICY.
-DEFAULT_POLICY = "ppo_dense_3t1r"
+# The policy the service and the demo use when none is named: the shape prior
+# (assets/policies/shape_prior.md), the one planner at 100 % success on every condition of the
+# returns suite (the PPO policies replay a nominal routine: 70-90 % on turned, standing and mixed
+# parts); on nominal parts it needs 4.80 scans against ppo_dense_3t1r's 4.10 (docs/results.md).
+# "heuristic" is the fixed stand-in. One line, or VPP_POLICY.
+DEFAULT_POLICY = "shape_prior"
 
 # Half-extents x, y and height z [m] of the box assumed to hold an unseen part: larger than every
 # generated motor (at most 0.265 x 0.164 x 0.174 m over seeds 0-7), so the arm keeps clear of it.
@@ -249,6 +252,8 @@ class ShapePriorPolicy:
     ) -> None:
         self.prior, self.ranges, self.name = prior, ranges, name
         self.max_candidates = max_candidates
+        # every candidate's action per action type, made once (40 conversions were ~1 ms a call)
+        self._actions: dict[str, np.ndarray] = {}
 
     def propose_cloud(
         self, cell: Cell, points_object: np.ndarray, centre: np.ndarray,
@@ -258,7 +263,11 @@ class ShapePriorPolicy:
         the object frame (each at the table angle it was taken at)."""
         taken = self.prior.nearest_views(cell, centre, T_object_scans)
         ranked = self.prior.ranking(points_object, taken)[: self.max_candidates]
-        return np.stack([mapper.to_action(self.prior.views[k], self.ranges) for k in ranked])
+        actions = self._actions.get(mapper.name)
+        if actions is None:
+            actions = np.stack([mapper.to_action(v, self.ranges) for v in self.prior.views])
+            self._actions[mapper.name] = actions
+        return actions[ranked]
 
     def propose(self, observation: None, scans_done: int, mapper: ActionMapper) -> np.ndarray:
         raise TypeError(f"{self.name} reads the cloud: decide() calls propose_cloud")

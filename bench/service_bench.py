@@ -16,8 +16,9 @@ to end as the client sees it (upload, parsing, normalisation, decision, answer);
 encoded once beforehand. Printed per row: p50/p99 and the server's median per stage, so the gap
 between the client's and the server's figures is the HTTP transfer.
 
-The policy stage is also measured in this process on the same observation: the default torch
-threads against ``torch.set_num_threads(1)`` (15 forward passes each, after a warm-up).
+The policy stage of the shipped PPO policy is also measured in this process on the same
+observation: the default torch threads against ``torch.set_num_threads(1)`` (15 forward passes
+each, after a warm-up).
 
     python bench/service_bench.py --workers 2
 
@@ -50,6 +51,9 @@ from vppservice.server import ServiceProcess, free_port
 from vppservice.sim_frame import organised_frame
 
 _PLY = {"Content-Type": "application/octet-stream"}
+# the torch-threads figure is a learned policy's forward pass (the default, the shape prior, runs
+# no torch: bench/decision_bench.py times it)
+LEARNED = "ppo_dense_3t1r"
 
 
 class Payload:
@@ -163,7 +167,7 @@ def _policy_stage(p_object: np.ndarray, repeats: int = 15) -> tuple[float, float
 
     camera = CameraModel.load()
     ranges = ViewRanges(r_m=(camera.min_distance_m, camera.max_distance_m))
-    policy = discover_policies(camera, ranges)[DEFAULT_POLICY]
+    policy = discover_policies(camera, ranges)[LEARNED]
     rng = np.random.default_rng(0)
     obs = encode_observation(p_object, p_object_centre(p_object), policy.n_points, rng, 1, 1,
                              policy.max_steps)  # fmt: skip
@@ -229,7 +233,7 @@ def main() -> None:
     frame_p50 = [np.percentile(r[3], 50) for r in rows if r[0] == "frame" and r[2] == 1]
     print(f"full frame p50, 1 client: {', '.join(f'{v:.0f} ms' for v in frame_p50)} "
           f"(stateless, session; target <= 1500 ms)")  # fmt: skip
-    print(f"policy stage median ({DEFAULT_POLICY}, in-process, 15 passes): default torch threads "
+    print(f"policy stage median ({LEARNED}, in-process, 15 passes): default torch threads "
           f"({threads}) {unpinned:.2f} ms; torch.set_num_threads(1) {pinned:.2f} ms "
           f"(target <= 3 ms)")  # fmt: skip
 

@@ -18,6 +18,8 @@ from pathlib import Path
 
 import pytest
 
+from agents.nextview import DEFAULT_POLICY
+
 REPO = Path(__file__).resolve().parents[2]
 
 _DECISION = textwrap.dedent(
@@ -111,7 +113,7 @@ def test_an_installed_wheel_makes_a_decision_with_the_shipped_policy(installed: 
     script.write_text(_DECISION)
     out = _run(installed, str(script), str(installed), cwd=installed.parent)
     assert out.returncode == 0, out.stderr[-3000:]
-    assert "decision ppo_dense_3t1r" in out.stdout
+    assert f"decision {DEFAULT_POLICY} " in out.stdout
 
 
 def test_installed_console_scripts_answer_version(installed: Path):

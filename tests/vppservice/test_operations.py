@@ -114,12 +114,14 @@ def test_query_parameters_on_a_json_body_are_refused_not_ignored(client):
 
 
 def test_metrics_count_answers_stage_latencies_and_fallbacks(client, request_json):
-    assert client.post("/next-view", json=request_json).status_code == 200
+    answer = client.post("/next-view", json=request_json)
+    assert answer.status_code == 200
     text = client.get("/metrics").text
     assert 'vpp_answers_total{route="/next-view",status="200"}' in text
     assert 'vpp_decision_stage_seconds_count{stage="policy"}' in text
     assert 'vpp_decision_stage_seconds_count{stage="parse"}' in text
-    assert 'vpp_decisions_total{fallback="false",policy="ppo_dense_3t1r"}' in text
+    fallback, policy = str(answer.json()["fallback_used"]).lower(), answer.json()["policy"]
+    assert f'vpp_decisions_total{{fallback="{fallback}",policy="{policy}"}}' in text
 
 
 def test_livez_and_health_name_the_process_version_commit_and_policy_hashes(client):
