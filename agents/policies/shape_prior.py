@@ -259,8 +259,9 @@ class ShapePrior:
         self._yaw_sub = np.tile(np.arange(n_sub), self.n_turns)
         self._yaw_steps = np.repeat(np.arange(self.n_turns), n_sub)
         yaws = np.asarray(config.sub_yaws_deg)[self._yaw_sub] + self.step_deg * self._yaw_steps
-        self._unturn = np.stack([_rz(-y).T for y in yaws]).astype(np.float32)  # row-vector form
+        # row-vector form: points @ _turn[j] turn by yaw j, @ _unturn[j] (its inverse) turn back
         self._turn = np.stack([_rz(y).T for y in yaws]).astype(np.float32)
+        self._unturn = np.ascontiguousarray(self._turn.transpose(0, 2, 1))
         self._offsets = fields.offsets
         self._origin32 = fields.origin.astype(np.float32)
         # how far a sample of any hypothesis can lie (any yaw), plus the seen margin
