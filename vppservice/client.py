@@ -35,6 +35,7 @@ import httpx
 import numpy as np
 from pydantic import BaseModel, TypeAdapter
 
+from vppservice.condition_schemas import ConditionOut
 from vppservice.ply import write_ply_points
 from vppservice.schemas import (
     HealthResponse,
@@ -180,6 +181,11 @@ class _Calls:
         return _Call("GET", f"/sessions/{session_id}", params, None, None, None, True, SessionOut)
 
     @staticmethod
+    def condition(session_id: str) -> _Call:
+        return _Call("GET", f"/sessions/{session_id}/condition", None, None, None, None, True,
+                     ConditionOut)  # fmt: skip
+
+    @staticmethod
     def end_session(session_id: str) -> _Call:
         return _Call("DELETE", f"/sessions/{session_id}", None, None, None, None, True, None)
 
@@ -303,6 +309,10 @@ class VppClient:
         """``GET /sessions/{id}`` (with the cumulative cloud's centroids if ``points``)."""
         return self._send(_Calls.session(session_id, points))
 
+    def condition(self, session_id: str) -> ConditionOut:
+        """``GET /sessions/{id}/condition``: the part's condition report from its scans."""
+        return self._send(_Calls.condition(session_id))
+
     def end_session(self, session_id: str) -> None:
         """``DELETE /sessions/{id}`` (a session already gone is not an error)."""
         self._send(_Calls.end_session(session_id))
@@ -382,6 +392,9 @@ class AsyncVppClient:
 
     async def session(self, session_id: str, points: bool = False) -> SessionOut:
         return await self._send(_Calls.session(session_id, points))
+
+    async def condition(self, session_id: str) -> ConditionOut:
+        return await self._send(_Calls.condition(session_id))
 
     async def end_session(self, session_id: str) -> None:
         await self._send(_Calls.end_session(session_id))

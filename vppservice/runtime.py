@@ -24,6 +24,9 @@ from agents.cell import Cell
 from agents.env.actions import ViewRanges
 from agents.inspection import (
     Calibration,
+    ConditionEstimator,
+    ConditionModel,
+    ConditionReport,
     CoverageEstimate,
     CoverageEstimator,
     StopConfig,
@@ -239,6 +242,8 @@ class Runtime:
         # A cell of its own for the clouds' frames (~11 MB): a request that held a pool cell for
         # its camera pose would wait for the pool twice.
         self._frames, self._frames_lock = make(), threading.Lock()
+        self._condition: ConditionEstimator | None = None
+        self._condition_lock = threading.Lock()
 
     @property
     def joint_limits(self) -> tuple[np.ndarray, np.ndarray]:
@@ -300,6 +305,31 @@ class Runtime:
                 reason = f"current joints collide at {turntable_deg} deg: {pairs}"
                 raise NoReachableViewError(reason, exc.tried) from None
 
+
+    def condition(
+        self, points_object: np.ndarray, scan_poses: Sequence[tuple[np.ndarray, float]]
+    ) -> ConditionReport:
+        """The condition report of a session's cloud (object frame) and its scans' poses.
+
+        The condition estimator (its intact references, ~14 s to build at first use, then read
+        from the user cache) is made on the first report, not at start: a worker must serve
+        decisions within seconds of starting.
+
+        Raises:
+            NotReadyError: no shape prior is served (it says how the part lies).
+            ValueError: the cloud is too small to compare.
+        """
+        if self.estimator is None:
+            raise NotReadyError("no shape prior is served: no condition report")
+        with self._condition_lock:
+            if self._condition is None:
+                self._condition = ConditionEstimator(self.estimator.prior, ConditionModel.load())
+            estimator = self._condition
+        with self._frames_lock:
+            cell = self._frames
+            T_object_scans = [cell.fk_object(np.asarray(q), t) for q, t in scan_poses]
+        with self._condition_lock:  # one report at a time: it is seconds of one core
+            return estimator.report(points_object, T_object_scans)
 
     def estimate(
         self,

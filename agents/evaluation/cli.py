@@ -31,6 +31,7 @@ from agents.common.cli_checks import (
 )
 from agents.common.tables import markdown_table
 from agents.env.part_args import add_part_arguments, check_parts
+from agents.evaluation.condition_metrics import condition_table
 from agents.evaluation.episode import evaluate, summarise
 from agents.evaluation.planners import agent_names, make_planner
 from agents.evaluation.plots import plot_calibration, plot_coverage, plot_scans_needed
@@ -87,6 +88,10 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--artefacts", default="none", choices=["none", "realistic"],
                    help="scanner artefacts on the clouds the planners see (coverage is counted "
                    "on the true part either way)")  # fmt: skip
+    p.add_argument("--condition-report", action="store_true",
+                   help="a condition report at each episode's end: its tags and component states "
+                   "in eval.json, precision and recall per tag in the summary and condition.md "
+                   "(agents.inspection.condition; no --ray)")  # fmt: skip
     p.add_argument("--out", type=Path, default=Path("runs/eval"), help="output folder")
     p.add_argument(
         "--ray",
@@ -148,8 +153,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         from agents.evaluation.ray_eval import evaluate_on_ray
 
         try:
-            if stops:
-                parser.error("--stop takes no --ray (the estimate runs in this process)")
+            if stops or args.condition_report:
+                parser.error("--stop and --condition-report take no --ray (they run in this "
+                             "process)")  # fmt: skip
             records = evaluate_on_ray(
                 args.agent, env_kwargs, args.episodes, args.seed, args.ray_address, args.ray_cpus
             )
@@ -157,9 +163,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             parser.error(str(exc))
     else:
         records = evaluate(args.agent, env_kwargs, args.episodes, args.seed,
-                           stops[0] if stops else None)  # fmt: skip
+                           stops[0] if stops else None, args.condition_report)  # fmt: skip
     rows = summarise(records)
-    table = markdown_table(rows)
+    table = markdown_table([{k: v for k, v in row.items() if k != "condition"} for row in rows])
+    if args.condition_report:
+        table += "\n\n" + condition_table(rows)
     command = "vpp-eval " + command_args(argv)
     atomic_write(
         args.out / "eval.json",

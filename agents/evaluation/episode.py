@@ -14,6 +14,7 @@ from tqdm import tqdm
 from agents.baselines import Planner
 from agents.common.tables import mean_std
 from agents.env.rewards import RewardInput
+from agents.evaluation.condition_metrics import condition_metrics
 
 __all__ = ["EpisodeRecord", "evaluate", "run_episode", "stop_metrics", "summarise"]
 
@@ -32,6 +33,9 @@ class EpisodeRecord:
             the truth beside it; empty when no estimate ran.
         stop_reason: what ended the episode when not the simulator's goal test: "estimate",
             "scan_cap", "fixed", "change" (None: the oracle or the step limit).
+        condition_tags, condition_states: the condition report at the episode's end (the tags
+            said, component -> state; ``agents.inspection.condition``), None without one.
+        true_tags: the part's manifest tags (None: not a motorgen part, or no report).
     """
 
     agent: str
@@ -56,14 +60,20 @@ class EpisodeRecord:
     coverage_per_scan: list[float] = field(default_factory=list)
     estimates: list[dict[str, Any]] = field(default_factory=list)
     stop_reason: str | None = None
+    condition_tags: list[str] | None = None
+    condition_states: dict[str, str] | None = None
+    true_tags: list[str] | None = None
 
 
-def run_episode(env: Any, planner: Planner, seed: int, motor_index: int) -> EpisodeRecord:
+def run_episode(
+    env: Any, planner: Planner, seed: int, motor_index: int, condition: Any | None = None
+) -> EpisodeRecord:
     """Play one episode; the planner's own compute (begin_episode + act) is its decision time.
 
     The set-up time of ``begin_episode`` (set cover scores all its candidates there) is charged to
     the first decision. A planner's ``episode_info`` (the optimal planner's proof and solve time)
-    is kept in ``planner_info``.
+    is kept in ``planner_info``. With ``condition`` (an ``agents.inspection.ConditionEstimator``)
+    the episode's cloud and scans get a condition report, kept beside the part's manifest tags.
     """
     obs, info = env.reset(seed=seed, options={"motor_index": motor_index})
     unwrapped = env.unwrapped
@@ -119,7 +129,22 @@ def run_episode(env: Any, planner: Planner, seed: int, motor_index: int) -> Epis
         info["path_length_rad"],
         info["path_duration_s"],
     )
+    if condition is not None:
+        _report_condition(record, unwrapped, condition)
     return record
+
+
+def _report_condition(record: EpisodeRecord, env: Any, condition: Any) -> None:
+    from agents.evaluation.condition_samples import manifest_tags
+
+    cloud = env.cloud()
+    if len(cloud) >= 20:
+        report = condition.report(cloud, env.T_object_scans)
+        record.condition_tags, record.condition_states = report.tags, report.states()
+    else:  # nothing scanned: every component unseen, nothing said
+        record.condition_tags, record.condition_states = [], {}
+    if env.motors.is_motorgen:
+        record.true_tags = manifest_tags(env.motors.directory).get(record.motor_id, [])
 
 
 def evaluate(
@@ -128,12 +153,19 @@ def evaluate(
     episodes: int,
     seed: int = 0,
     stop: str | None = None,
+    condition_report: bool = False,
 ) -> list[EpisodeRecord]:
     """Run each agent for ``episodes`` episodes; episode i uses held-out motor i mod n_motors.
-    With ``stop``, each episode ends by that rule (``agents.evaluation.stopping``)."""
+    With ``stop``, each episode ends by that rule (``agents.evaluation.stopping``); with
+    ``condition_report``, each gets a condition report (``run_episode``)."""
     from agents.env import make_env
     from agents.evaluation.planners import make_planner, stop_env_kwargs
 
+    condition = None
+    if condition_report:
+        from agents.inspection import ConditionEstimator
+
+        condition = ConditionEstimator.default()
     records = []
     for name in agents:
         planner = make_planner(name, stop)
@@ -143,7 +175,7 @@ def evaluate(
                           "plan_paths": True})  # fmt: skip
         n_motors = len(env.unwrapped.motors)
         for i in tqdm(range(episodes), desc=f"eval {planner.name}", unit="ep"):
-            records.append(run_episode(env, planner, seed + i, i % n_motors))
+            records.append(run_episode(env, planner, seed + i, i % n_motors, condition))
         env.close()
     return records
 
@@ -192,6 +224,8 @@ def summarise(records: Sequence[EpisodeRecord], goal_pct: float = 90.0) -> list[
                 "path_length_rad": mean_std([r.path_length_rad for r in rs]),
                 "path_duration_s": mean_std([r.path_duration_s for r in rs]),
                 **(stop_metrics(rs, goal_pct) if any(r.estimates for r in rs) else {}),
+                **({"condition": condition_metrics(rs)}
+                   if any(r.condition_tags is not None for r in rs) else {}),
             }
         )
     return rows

@@ -33,6 +33,7 @@ from pydantic import ValidationError
 from starlette.concurrency import run_in_threadpool
 
 from agents.planning import Decision, PolicyMismatchError, UnknownPolicyError
+from vppservice.condition_schemas import ConditionOut
 from vppservice.routes.next_view import (
     ERROR_RESPONSES,
     OPENAPI_BODY,
@@ -301,6 +302,43 @@ async def get_session(
     store = _store(request)
     session = await run_in_threadpool(store.get, session_id)
     return _out(session, store, with_points=points)
+
+
+def _condition(runtime: Runtime, store: SessionStore, session_id: str) -> ConditionOut:
+    session = store.get(session_id)
+    if session.scans_done < 1:
+        raise RequestValidationError([{"loc": ("path", "session_id"), "type": "value_error",
+                                       "msg": f"session {session_id!r} has no scan yet: a "
+                                              "condition report needs at least one"}])  # fmt: skip
+    poses = [(np.asarray(r["joints"]), r["turntable_deg"]) for r in session.history
+             if r["cloud"]["used"]]  # fmt: skip
+    t0 = time.perf_counter()
+    try:
+        report = runtime.condition(session.voxels.centroids(), poses)
+    except ValueError as exc:
+        raise RequestValidationError(
+            [{"loc": ("path", "session_id"), "msg": str(exc), "type": "value_error"}]
+        ) from None
+    return ConditionOut.model_validate(
+        report.as_dict() | {"session_id": session_id, "part_id": session.part_id,
+                            "scans_done": session.scans_done,
+                            "report_ms": round(1e3 * (time.perf_counter() - t0), 1)}
+    )  # fmt: skip
+
+
+@router.get(
+    "/sessions/{session_id}/condition",
+    response_model=ConditionOut,
+    responses={404: _SESSION_ERRORS[404], 422: ERROR_RESPONSES[422], 503: _SESSION_ERRORS[503]},
+    summary="The condition report of the session's part, from its scans so far",
+)
+async def get_condition(session_id: str, request: Request) -> ConditionOut:
+    """What the scans say of the part: per component present, missing, damaged or unseen, the
+    condition tags in the generator's vocabulary, and where the part differs (object frame).
+    The first report of a worker builds its intact references (seconds; cached after)."""
+    runtime: Runtime = request.app.state.loader.get()
+    store = _store(request)
+    return await run_in_threadpool(_condition, runtime, store, session_id)
 
 
 @router.delete(

@@ -1,0 +1,205 @@
+"""Fit and score the condition report: ``vpp-fit-condition collect | fit | score``.
+
+- ``collect`` plays the default planner with its own stop on parts of the returns suite's
+  conditions (``agents.evaluation.condition_samples``) and writes one ``.npz`` per stopped
+  episode (the cloud, the scans' camera poses, the manifest's tags and the truth of what was
+  seen), so fitting and scoring read the same episodes again without replaying them.
+- ``fit`` computes the evidence of each episode (``agents.inspection.condition``; cached in
+  ``features.jsonl`` beside the episodes) and fits the condition model on training episodes.
+- ``score`` reads held-out episodes and writes precision and recall per tag and condition.
+
+    vpp-fit-condition collect --conditions damaged,mixed --parts 150 --split train --out runs/condition/train
+    vpp-fit-condition fit --episodes runs/condition/train --out assets/inspection/condition_model.json
+    vpp-fit-condition score --episodes runs/condition/heldout --out docs/data/condition-heldout.json
+"""  # noqa: E501
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from tqdm import tqdm
+
+from agents.common.cli_checks import HelpFormatter, add_version, check_output_file, command_args
+from agents.env.conditions import CONDITIONS
+from agents.evaluation.condition_metrics import TAGS, tag_counts
+from agents.inspection.condition_model import TAG_FEATURES, ConditionModel, fit_tag
+from motorgen.export import atomic_write
+
+__all__ = ["episode_features", "main", "score"]
+
+FEATURES_FILE = "features.jsonl"
+
+
+def _write_episode(out: Path, episode: Any) -> Path:
+    import io
+
+    meta = {"tags": episode.tags, "seen": episode.seen, "condition": episode.condition,
+            "motor_id": episode.motor_id, "placement": episode.placement,
+            "coverage_pct": episode.coverage_pct}  # fmt: skip
+    buffer = io.BytesIO()
+    np.savez(buffer, cloud=episode.cloud, T=episode.T_object_scans, meta=json.dumps(meta))
+    path = out / f"{episode.condition}-{episode.motor_id}.npz"
+    atomic_write(path, buffer.getvalue())
+    return path
+
+
+def _episodes(folder: Path) -> list[Path]:
+    return sorted(Path(folder).glob("*.npz"))
+
+
+def episode_features(folder: Path, estimator: Any | None = None) -> Iterator[dict[str, Any]]:
+    """Per episode of ``folder``: its ``meta`` (truth) and ``values`` (the evidence features),
+    computed once and kept in the folder's ``features.jsonl`` (a line per episode, appended as
+    each is done, so an interrupted run resumes)."""
+    from agents.inspection import ConditionEstimator
+
+    cache = Path(folder) / FEATURES_FILE
+    done: dict[str, dict[str, Any]] = {}
+    if cache.is_file():
+        for line in cache.read_text().splitlines():
+            if line.strip():
+                row = json.loads(line)
+                done[row["episode"]] = row
+    files = _episodes(folder)
+    todo = [f for f in files if f.name not in done]
+    if todo:
+        estimator = estimator or ConditionEstimator.default()
+        with cache.open("a") as fh:
+            for f in tqdm(todo, desc="condition evidence", unit="episode", file=sys.stderr):
+                with np.load(f, allow_pickle=False) as z:
+                    meta = json.loads(str(z["meta"]))
+                    _, values = estimator.evidence(z["cloud"], list(z["T"]))
+                row = {"episode": f.name, "meta": meta, "values": values}
+                fh.write(json.dumps(row) + "\n")
+                fh.flush()
+                done[f.name] = row
+    return (done[f.name] for f in files)
+
+
+def fit(rows: Sequence[dict[str, Any]], precision: float) -> ConditionModel:
+    """The condition model of training rows (every tag with >= 3 positive episodes)."""
+    tags = {}
+    for tag, features in TAG_FEATURES.items():
+        labels = [tag in r["meta"]["tags"] for r in rows]
+        if sum(labels) < 3:
+            continue
+        tags[tag], _ = fit_tag([r["values"] for r in rows], labels, features, precision)
+    return ConditionModel(tags, record={"episodes": len(rows), "precision_target": precision})
+
+
+def score(rows: Sequence[dict[str, Any]], model: ConditionModel) -> dict[str, Any]:
+    """Precision and recall per tag, over all rows and per condition, of the reports the model
+    makes of the rows' evidence; and how often a component said ``unseen`` was truly unseen."""
+    from agents.inspection.condition import decide_tags
+
+    said = [decide_tags(r["values"], model) for r in rows]
+    truth = [r["meta"]["tags"] for r in rows]
+
+    def table(index: Sequence[int]) -> dict[str, dict[str, Any]]:
+        counts = tag_counts([said[i] for i in index], [truth[i] for i in index])
+        out = {}
+        for tag in TAGS:
+            c = counts[tag]
+            n_said, n_real = c["tp"] + c["fp"], c["tp"] + c["fn"]
+            out[tag] = {"parts": n_real, "said": n_said,
+                        "precision": round(c["tp"] / n_said, 3) if n_said else None,
+                        "recall": round(c["tp"] / n_real, 3) if n_real else None}  # fmt: skip
+        return out
+
+    conditions = sorted({r["meta"]["condition"] for r in rows})
+    by_condition = {c: table([i for i, r in enumerate(rows) if r["meta"]["condition"] == c])
+                    for c in conditions}  # fmt: skip
+    return {"episodes": len(rows), "all": table(range(len(rows))), "by_condition": by_condition}
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="vpp-fit-condition", description=__doc__.splitlines()[0],
+                                formatter_class=HelpFormatter)  # fmt: skip
+    add_version(p)
+    sub = p.add_subparsers(dest="command", required=True)
+    c = sub.add_parser(
+        "collect", help="play and keep stopped episodes", formatter_class=HelpFormatter
+    )
+    c.add_argument("--conditions", default="damaged,mixed", help="comma-separated suite conditions")
+    c.add_argument("--parts", type=int, default=20, help="parts per condition")
+    c.add_argument("--split", default="train", choices=["train", "heldout"])
+    c.add_argument("--seed", type=int, default=0, help="seed of the first episode")
+    c.add_argument("--artefacts", default="none", choices=["none", "realistic"])
+    c.add_argument("--out", type=Path, required=True, help="folder of the episodes")
+    f = sub.add_parser("fit", help="fit the condition model", formatter_class=HelpFormatter)
+    f.add_argument("--episodes", type=Path, action="append", required=True,
+                   help="a folder of collected training episodes (repeatable)")  # fmt: skip
+    f.add_argument("--precision", type=float, default=0.95, help="precision target per tag")
+    f.add_argument("--out", type=Path, required=True, help="the model's .json")
+    s = sub.add_parser("score", help="score a model on episodes", formatter_class=HelpFormatter)
+    s.add_argument("--episodes", type=Path, action="append", required=True,
+                   help="a folder of collected held-out episodes (repeatable)")  # fmt: skip
+    s.add_argument("--model", type=Path, default=None, help="default: the shipped model")
+    s.add_argument("--out", type=Path, required=True, help="the scores' .json")
+    return p
+
+
+def _folders(parser: argparse.ArgumentParser, folders: Sequence[Path]) -> list[dict[str, Any]]:
+    rows = []
+    for folder in folders:
+        if not _episodes(folder):
+            parser.error(f"--episodes {folder}: no collected episode (.npz) there")
+        rows.extend(episode_features(folder))
+    return rows
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if args.command == "collect":
+        from agents.evaluation.condition_samples import play_episodes
+
+        names = args.conditions.split(",")
+        bad = [n for n in names if n not in CONDITIONS]
+        if bad or args.parts < 1:
+            parser.error(f"--conditions {args.conditions}: each one of {sorted(CONDITIONS)}; "
+                         "--parts >= 1")  # fmt: skip
+        args.out.mkdir(parents=True, exist_ok=True)
+        kwargs = {"artefacts": args.artefacts} if args.artefacts != "none" else {}
+        played = play_episodes(names, args.parts, args.split, args.seed, env_kwargs=kwargs)
+        for episode in tqdm(played, total=len(names) * args.parts, desc="episodes",
+                            unit="part", file=sys.stderr):  # fmt: skip
+            _write_episode(args.out, episode)
+        print(f"vpp-fit-condition: {len(_episodes(args.out))} episodes in {args.out}")
+        return 0
+    check_output_file(parser, "--out", args.out, (".json",))
+    rows = _folders(parser, args.episodes)
+    if args.command == "fit":
+        if not 0.5 <= args.precision < 1.0:
+            parser.error(f"--precision {args.precision} must be in [0.5, 1)")
+        model = fit(rows, args.precision)
+        record = {**model.record, "command": f"vpp-fit-condition {command_args(argv)}",
+                  "folders": [str(f) for f in args.episodes]}  # fmt: skip
+        model = ConditionModel(model.tags, model.min_looked, record)
+        model.save(args.out)
+        for tag, m in model.tags.items():
+            cv = m.fitted_on
+            print(f"{tag:24s} positives {cv['positives']:3d}  cross-validated precision "
+                  f"{cv['precision']:.2f} recall {cv['recall']:.2f}")  # fmt: skip
+        return 0
+    try:
+        model = ConditionModel.load(args.model)
+    except ValueError as exc:
+        parser.error(f"--model: {exc}")
+    result = {"command": f"vpp-fit-condition {command_args(argv)}", **score(rows, model)}
+    atomic_write(args.out, json.dumps(result, indent=1).encode())
+    for tag, m in result["all"].items():
+        if m["parts"] or m["said"]:
+            print(f"{tag:24s} parts {m['parts']:3d} said {m['said']:3d} precision "
+                  f"{m['precision']} recall {m['recall']}")  # fmt: skip
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,153 @@
+"""Align intact references to a scanned cloud: a trimmed similarity ICP.
+
+The family's members differ in 28 parameters and an overall scale (0.7-1.4 in the returns
+stream), so the map from the cloud (object frame) into a reference's frame is a similarity:
+``p_ref = s R p + t``. Its rotation starts from the clampings the shape prior finds for the cloud
+(lying or standing, its yaw); its scale from the extent along the motor axis. Each ICP step pairs
+every cloud point with its nearest reference sample, keeps the closest ``keep`` share (a missing
+component leaves reference surface unpaired, an attachment leaves cloud points far from any
+sample: neither may pull the fit) and solves the pairs in closed form (Umeyama 1991, with scale).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from agents.inspection.references import Reference, ReferenceAtlas
+
+__all__ = ["AlignConfig", "Alignment", "align", "umeyama"]
+
+
+@dataclass(frozen=True)
+class AlignConfig:
+    """How references are aligned.
+
+    Attributes:
+        keep: share of the pairs each step keeps (the closest).
+        screen_points, screen_iterations: every reference in every start is screened with this
+            many cloud points and steps, the best ``second`` of them ``second_iterations`` more.
+        refine: screened alignments refined with ``fit_points`` and ``iterations``.
+    """
+
+    keep: float = 0.8
+    screen_points: int = 150
+    screen_iterations: int = 2
+    second: int = 16
+    second_iterations: int = 6
+    refine: int = 4
+    fit_points: int = 2000
+    iterations: int = 25
+
+
+class Alignment(NamedTuple):
+    """A reference aligned to the cloud: ``p_ref = scale * R @ p + t`` maps the cloud into the
+    reference's frame; ``residual_m`` is the trimmed mean distance in the cloud's units."""
+
+    reference: int
+    scale: float
+    R: np.ndarray
+    t: np.ndarray
+    residual_m: float
+
+    def to_reference(self, points: np.ndarray) -> np.ndarray:
+        return self.scale * np.asarray(points) @ self.R.T + self.t
+
+    def to_object(self, points_ref: np.ndarray) -> np.ndarray:
+        """Reference-frame points into the cloud's (object) frame."""
+        return ((np.asarray(points_ref) - self.t) @ self.R) / self.scale
+
+    def normals_to_object(self, normals_ref: np.ndarray) -> np.ndarray:
+        return np.asarray(normals_ref) @ self.R
+
+
+def umeyama(src: np.ndarray, dst: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+    """The similarity (s, R, t) minimising sum |s R src + t - dst|^2 (Umeyama 1991)."""
+    mu_s, mu_d = src.mean(0), dst.mean(0)
+    a, b = src - mu_s, dst - mu_d
+    cov = b.T @ a / len(src)
+    U, D, Vt = np.linalg.svd(cov)
+    S = np.eye(3)
+    if np.linalg.det(U) * np.linalg.det(Vt) < 0:
+        S[2, 2] = -1.0
+    R = U @ S @ Vt
+    var = float((a**2).sum() / len(src))
+    s = float(np.trace(np.diag(D) @ S) / max(var, 1e-18))
+    return s, R, mu_d - s * R @ mu_s
+
+
+# a pair farther apart than this is no correspondence (and k-d queries stop looking there)
+_REACH_M = 0.03
+
+
+def _icp(ref: Reference, cloud: np.ndarray, s: float, R: np.ndarray, t: np.ndarray,
+         iterations: int, keep: float) -> tuple[float, np.ndarray, np.ndarray, float]:  # fmt: skip
+    n_keep = max(3, int(keep * len(cloud)))
+    for _ in range(iterations):
+        d, j = ref.tree.query(s * cloud @ R.T + t, distance_upper_bound=_REACH_M)
+        order = np.argpartition(d, n_keep - 1)[:n_keep]
+        order = order[np.isfinite(d[order])]
+        if len(order) < 3:
+            break
+        s, R, t = umeyama(cloud[order], ref.points[j[order]])
+    d, _ = ref.tree.query(s * cloud @ R.T + t, distance_upper_bound=_REACH_M)
+    d = np.minimum(d, _REACH_M)  # a point beyond reach counts at the reach
+    residual = float(np.partition(d, n_keep - 1)[:n_keep].mean()) / s
+    return s, R, t, residual
+
+
+def _start(ref: Reference, cloud: np.ndarray, R: np.ndarray) -> tuple[float, np.ndarray]:
+    """Scale and translation that put the rotated cloud's box on the reference's: the extent
+    along the motor axis sets the scale (the axis is seen end to end from any side)."""
+    turned = cloud @ R.T
+    lo, hi = turned.min(0), turned.max(0)
+    rlo, rhi = ref.bounds
+    s = float((rhi[0] - rlo[0]) / max(hi[0] - lo[0], 1e-6))
+    s = float(np.clip(s, 0.5, 2.0))
+    centre, rcentre = 0.5 * (lo + hi) * s, 0.5 * (rlo + rhi)
+    t = rcentre - centre
+    t[2] = rhi[2] - s * hi[2] if R[2, 2] > 0.5 else t[2]  # lying: the top is seen, match it
+    return s, t
+
+
+def align(
+    atlas: ReferenceAtlas,
+    cloud: np.ndarray,
+    rotations: Sequence[np.ndarray],
+    config: AlignConfig | None = None,
+) -> list[Alignment]:
+    """The references aligned to ``cloud``, best (lowest residual) first.
+
+    Args:
+        atlas: the intact references.
+        cloud: (M, 3) the scanned cloud in the object frame [m], M >= 3.
+        rotations: starting rotations from the object frame into a reference's frame (the
+            inverse of a clamping's rotation).
+        config: the screening and refinement settings.
+    """
+    config = config or AlignConfig()
+    cloud = np.asarray(cloud, dtype=np.float64)
+    rng = np.random.default_rng(0)
+    screen = cloud[rng.permutation(len(cloud))[: config.screen_points]]
+    fit = cloud[rng.permutation(len(cloud))[: config.fit_points]]
+    screened = []
+    for k, ref in enumerate(atlas.references):
+        for R in rotations:
+            s, t = _start(ref, cloud, R)
+            s, R1, t1, res = _icp(ref, screen, s, R, t, config.screen_iterations, config.keep)
+            screened.append((res, k, s, R1, t1))
+    screened.sort(key=lambda x: x[0])
+    second = []
+    for _, k, s, R, t in screened[: config.second]:
+        s, R, t, res = _icp(atlas.references[k], screen, s, R, t, config.second_iterations,
+                            config.keep)  # fmt: skip
+        second.append((res, k, s, R, t))
+    second.sort(key=lambda x: x[0])
+    out = []
+    for _, k, s, R, t in second[: config.refine]:
+        s, R, t, res = _icp(atlas.references[k], fit, s, R, t, config.iterations, config.keep)
+        out.append(Alignment(k, s, R, t, res))
+    return sorted(out, key=lambda a: a.residual_m)

@@ -1,0 +1,166 @@
+"""The condition model: per condition tag, a logistic regression on the evidence it depends on.
+
+Why a fitted model and not fixed thresholds: what "explained" means for a component depends on
+how far the family's members differ from the references there (the terminals move with the
+solenoid's parameters, the bolt heads are a few millimetres tall), so each tag's weights and its
+decision threshold are learnt from training parts' stopped episodes with the manifest's tags
+(``vpp-fit-condition``), and reported on held-out parts. The threshold is the lowest whose
+cross-validated precision on the training episodes reaches the target (0.95 by default), so the
+report errs towards saying less rather than raising false alarms.
+
+File: ``assets/inspection/condition_model.json`` (JSON only, no code runs on load).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.common.assets import asset_path
+from motorgen.export import atomic_write
+
+__all__ = ["COMPONENT_FEATURES", "TAG_FEATURES", "ConditionModel", "TagModel", "fit_tag"]
+
+COMPONENT_FEATURES = ("looked", "near", "far", "sunk_mm", "distal_near", "distal_sunk_mm",
+                      "shift_mm")  # fmt: skip
+
+
+def _of(component: str) -> tuple[str, ...]:
+    return tuple(f"{component}.{f}" for f in COMPONENT_FEATURES)
+
+
+_GLOBAL = ("residual_mm",)
+# the evidence each tag reads (names of ``agents.inspection.condition.evidence_features``)
+TAG_FEATURES: dict[str, tuple[str, ...]] = {
+    "missing:solenoid": (*_of("solenoid"), *_GLOBAL),
+    "missing:pinion": (*_of("pinion"), *_of("nose"), *_GLOBAL),
+    "missing:terminals": (*_of("terminals"), *_of("solenoid"), *_GLOBAL),
+    "missing:through_bolts": (*_of("through_bolts"), *_of("end_cap"), *_GLOBAL),
+    "missing:ear": (*_of("ear"), *_GLOBAL),
+    "broken:flange": (*_of("flange"), *_GLOBAL),
+    "broken:ear": (*_of("ear"), *_GLOBAL),
+    "broken:nose": (*_of("nose"), *_GLOBAL),
+    "dent": (*_of("housing"), *_of("solenoid"), *_GLOBAL),
+    "gouge": (*_of("housing"), *_of("solenoid"), *_GLOBAL),
+    "attachment:bracket": ("unexplained.rear_max", "unexplained.rear_sum", *_GLOBAL),
+    "attachment:cable": ("unexplained.terminal_max", "unexplained.terminal_sum", *_GLOBAL),
+}
+
+
+@dataclass(frozen=True)
+class TagModel:
+    """One tag's logistic regression on standardised features and its decision threshold."""
+
+    features: tuple[str, ...]
+    mean: tuple[float, ...]
+    std: tuple[float, ...]
+    coef: tuple[float, ...]
+    intercept: float
+    threshold: float
+    fitted_on: dict[str, Any] = field(default_factory=dict)
+
+    def probability(self, values: Mapping[str, float]) -> float:
+        x = (np.array([values[f] for f in self.features]) - self.mean) / self.std
+        return float(1.0 / (1.0 + np.exp(-(x @ np.asarray(self.coef) + self.intercept))))
+
+
+def _logistic(X: np.ndarray, y: np.ndarray, l2: float = 1.0, steps: int = 50) -> np.ndarray:
+    """Weights (intercept last) of an L2-regularised logistic regression, by Newton's method."""
+    A = np.hstack([X, np.ones((len(X), 1))])
+    w = np.zeros(A.shape[1])
+    reg = np.full(A.shape[1], l2)
+    reg[-1] = 1e-6
+    for _ in range(steps):
+        p = 1.0 / (1.0 + np.exp(-np.clip(A @ w, -30, 30)))
+        grad = A.T @ (p - y) + reg * w
+        H = (A * (p * (1 - p))[:, None]).T @ A + np.diag(reg)
+        step = np.linalg.solve(H, grad)
+        w -= step
+        if np.abs(step).max() < 1e-8:
+            break
+    return w
+
+
+def _pick_threshold(p: np.ndarray, y: np.ndarray, precision: float) -> float:
+    """The lowest threshold >= 0.5 whose precision on (p, y) reaches ``precision``."""
+    for t in np.unique(np.concatenate([[0.5], p[p >= 0.5]])):
+        said = p >= t
+        if not said.any():
+            break
+        if y[said].mean() >= precision:
+            return float(t)
+    return 1.0  # nothing reaches it: the tag is never said (an unmet target, not a false alarm)
+
+
+def fit_tag(
+    rows: Sequence[Mapping[str, float]],
+    labels: Sequence[bool],
+    features: Sequence[str],
+    precision: float = 0.95,
+    folds: int = 5,
+) -> tuple[TagModel, dict[str, float]]:
+    """Fit one tag on training episodes; the threshold from ``folds``-fold cross-validated
+    probabilities (episode order folds), the weights from all.
+
+    Returns:
+        The model and its cross-validated precision and recall at its threshold.
+    """
+    X = np.array([[r[f] for f in features] for r in rows], dtype=np.float64)
+    y = np.asarray(labels, dtype=np.float64)
+    mean, std = X.mean(0), X.std(0) + 1e-9
+    Z = (X - mean) / std
+    p = np.zeros(len(y))
+    fold = np.arange(len(y)) % folds
+    for k in range(folds):
+        train = fold != k
+        if y[train].min() == y[train].max():
+            p[~train] = y[train].mean()
+            continue
+        w = _logistic(Z[train], y[train])
+        p[~train] = 1.0 / (1.0 + np.exp(-(Z[~train] @ w[:-1] + w[-1])))
+    threshold = _pick_threshold(p, y, precision)
+    w = _logistic(Z, y) if 0 < y.sum() < len(y) else np.zeros(Z.shape[1] + 1)
+    said = p >= threshold
+    cv = {"positives": int(y.sum()), "episodes": len(y),
+          "precision": float(y[said].mean()) if said.any() else float("nan"),
+          "recall": float(said[y == 1].mean()) if y.sum() else float("nan")}  # fmt: skip
+    model = TagModel(tuple(features), tuple(mean.tolist()), tuple(std.tolist()),
+                     tuple(w[:-1].tolist()), float(w[-1]), threshold, cv)  # fmt: skip
+    return model, cv
+
+
+@dataclass(frozen=True)
+class ConditionModel:
+    """Every tag's model, and the share of a component's surface the views must have looked at
+    for its state to be anything but ``unseen``."""
+
+    tags: dict[str, TagModel]
+    min_looked: float = 0.15
+    record: dict[str, Any] = field(default_factory=dict)
+
+    @classmethod
+    def load(cls, path: str | Path | None = None) -> ConditionModel:
+        """Read a model file (default: the shipped one).
+
+        Raises:
+            ValueError: the file is not a condition model.
+        """
+        path = Path(path) if path is not None else asset_path("inspection/condition_model.json")
+        try:
+            raw = json.loads(path.read_text())
+            tags = {t: TagModel(**{**m, "features": tuple(m["features"]), "mean": tuple(m["mean"]),
+                                   "std": tuple(m["std"]), "coef": tuple(m["coef"])})
+                    for t, m in raw["tags"].items()}  # fmt: skip
+            return cls(tags, float(raw["min_looked"]), dict(raw.get("record", {})))
+        except (OSError, KeyError, TypeError, ValueError) as exc:
+            raise ValueError(f"{path}: not a condition model ({exc})") from exc
+
+    def save(self, path: Path) -> None:
+        record = {"tags": {t: asdict(m) for t, m in self.tags.items()},
+                  "min_looked": self.min_looked, "record": self.record}  # fmt: skip
+        atomic_write(Path(path), json.dumps(record, indent=1).encode())

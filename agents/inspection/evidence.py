@@ -1,0 +1,213 @@
+"""What the scans show of each component of the part: the evidence the condition report reads.
+
+An intact reference of the family is aligned to the cloud (``agents.inspection.alignment``), each
+of its components nudged onto the cloud on its own (a member of the family may carry its solenoid
+a few millimetres further back than the reference), and then, per component:
+
+- ``looked``: the share of its reference surface that the views taken could see (ray-cast on the
+  aligned reference from each scan's camera pose, the scanner's own visibility test); a component
+  no view could see is ``unseen``, whatever the cloud says;
+- ``explained_near`` / ``explained_far``: the share of that looked-at surface with a scanned
+  point within 4 mm / 8 mm (a present component is explained, a missing one leaves its surface
+  empty, a broken one part of it);
+- ``sunk_mm``: how far the scanned surface lies beneath the component's (the median offset of
+  the nearest scanned points along the reference's outward normals): a bolt head that is gone
+  leaves the end cap a head's height below where the head's top would be;
+- ``distal_near`` / ``distal_sunk_mm``: the same on its distal surface only (samples more than
+  3 mm from any other component's), where a neighbour cannot stand in for it;
+- ``shift_mm``: how far the component had to be nudged (the terminals start from the solenoid's
+  nudge: they sit on its cap).
+
+And of the cloud: the points no reference surface explains (more than 6 mm from it), in
+connected clusters, each with its size, its centre and the component it lies at (an attachment
+is material the family does not have).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+import trimesh
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+from agents.inspection.alignment import Alignment
+from agents.inspection.references import Reference
+from agents.scanner import CameraModel
+from agents.scanner.raycast import RayScene
+from agents.scanner.visibility import visible
+from motorgen.spec import COMPONENTS, LABELS
+
+__all__ = ["ComponentEvidence", "EvidenceConfig", "Unexplained", "component_evidence"]
+
+
+@dataclass(frozen=True)
+class EvidenceConfig:
+    """Distances of the evidence [m].
+
+    Attributes:
+        near_m, far_m: a reference sample is explained by a scanned point this close.
+        nudge_m: a component is nudged by at most this.
+        unexplained_m: a scanned point farther than this from the reference is unexplained.
+        cluster_m: unexplained points this close belong to one cluster.
+    """
+
+    near_m: float = 0.004
+    far_m: float = 0.008
+    nudge_m: float = 0.008
+    unexplained_m: float = 0.006
+    cluster_m: float = 0.009
+    distal_m: float = 0.003
+
+
+class ComponentEvidence(NamedTuple):
+    """What the scans show of one component (see the module docstring)."""
+
+    component: str
+    samples: int
+    looked: float
+    explained_near: float
+    explained_far: float
+    sunk_mm: float
+    distal_near: float
+    distal_sunk_mm: float
+    shift_mm: float
+    centre_object_m: tuple[float, float, float]
+
+
+class Unexplained(NamedTuple):
+    """A cluster of scanned points the aligned reference does not explain."""
+
+    points: int
+    centre_object_m: tuple[float, float, float]
+    extent_mm: float
+    at_component: str
+
+
+# a component mounted on another starts its nudge from its carrier's
+_CARRIED_BY = {"terminals": "solenoid", "pinion": "nose"}
+
+
+def _nudge(samples: np.ndarray, tree: cKDTree, limit_m: float, steps: int = 4) -> np.ndarray:
+    """The translation (<= ``limit_m``) that moves ``samples`` onto the cloud: the median of
+    their offsets to their nearest scanned points within reach, a few times."""
+    shift = np.zeros(3)
+    for _ in range(steps):
+        d, j = tree.query(samples + shift, distance_upper_bound=2.0 * limit_m)
+        ok = np.isfinite(d)
+        if ok.sum() < 5:
+            break
+        step = np.median(tree.data[j[ok]] - (samples[ok] + shift), axis=0)
+        shift = shift + step
+        norm = np.linalg.norm(shift)
+        if norm > limit_m:
+            shift *= limit_m / norm
+    return shift
+
+
+def _looked(
+    mesh_object: trimesh.Trimesh,
+    camera: CameraModel,
+    T_object_scans: Sequence[np.ndarray],
+    points: np.ndarray,
+    normals: np.ndarray,
+) -> np.ndarray:
+    """Which reference samples some scan could see (the reference's own occlusion)."""
+    seen = np.zeros(len(points), dtype=bool)
+    if not len(T_object_scans):
+        return seen
+    scene = RayScene(mesh_object)
+    for T in T_object_scans:
+        seen |= visible(scene, camera, np.asarray(T), points, normals)
+    return seen
+
+
+def component_evidence(
+    reference: Reference,
+    alignment: Alignment,
+    cloud: np.ndarray,
+    T_object_scans: Sequence[np.ndarray],
+    camera: CameraModel,
+    config: EvidenceConfig | None = None,
+) -> tuple[list[ComponentEvidence], list[Unexplained]]:
+    """The evidence of every component and the unexplained clusters (module docstring).
+
+    Args:
+        reference: the aligned intact reference.
+        alignment: its alignment to the cloud.
+        cloud: (M, 3) the cumulative cloud in the object frame [m].
+        T_object_scans: the scans' camera poses in the object frame.
+        camera: the scanner model (its visibility test).
+        config: the distances.
+    """
+    config = config or EvidenceConfig()
+    cloud = np.asarray(cloud, dtype=np.float64)
+    tree = cKDTree(cloud)
+    points = alignment.to_object(reference.points)
+    normals = alignment.normals_to_object(reference.normals)
+    mesh = trimesh.Trimesh(alignment.to_object(reference.vertices), reference.faces,
+                           process=False)  # fmt: skip
+    looked = _looked(mesh, camera, T_object_scans, points, normals)
+    placed = points.copy()
+    out = []
+    shifts: dict[str, np.ndarray] = {}
+    for name in COMPONENTS:
+        idx = reference.component(name)
+        if not len(idx):
+            continue
+        at = idx[looked[idx]]
+        shift = shifts.get(_CARRIED_BY.get(name, ""), np.zeros(3))
+        if name not in ("housing", "end_cap") and len(at) >= 5:  # the body the alignment fits
+            shift = shift + _nudge(points[at] + shift, tree, config.nudge_m)
+        shifts[name] = shift
+        placed[idx] = points[idx] + shift
+        d, j = tree.query(placed[at]) if len(at) else (np.empty(0), np.empty(0, dtype=int))
+        close = d <= config.far_m
+        offsets = np.einsum("ij,ij->i", cloud[j[close]] - placed[at[close]], normals[at[close]])
+        distal = reference.other_distance[at] >= config.distal_m
+        if not distal.any():
+            distal = np.ones(len(at), dtype=bool)
+        sunk_distal = -offsets[distal[close]] if close.any() else np.empty(0)
+        out.append(
+            ComponentEvidence(
+                component=name,
+                samples=len(idx),
+                looked=float(looked[idx].mean()),
+                explained_near=float((d <= config.near_m).mean()) if len(d) else 0.0,
+                explained_far=float(close.mean()) if len(d) else 0.0,
+                sunk_mm=float(-1e3 * np.median(offsets)) if len(offsets) else 0.0,
+                distal_near=float((d[distal] <= config.near_m).mean()) if len(d) else 0.0,
+                distal_sunk_mm=float(1e3 * np.median(sunk_distal)) if len(sunk_distal) else 0.0,
+                shift_mm=float(1e3 * np.linalg.norm(shift)),
+                centre_object_m=tuple(float(v) for v in placed[idx].mean(0)),
+            )
+        )
+    return out, _unexplained(cloud, placed, reference.labels, config)
+
+
+def _unexplained(
+    cloud: np.ndarray, placed: np.ndarray, labels: np.ndarray, config: EvidenceConfig
+) -> list[Unexplained]:
+    d, j = cKDTree(placed).query(cloud)
+    far = np.flatnonzero(d > config.unexplained_m)
+    if not len(far):
+        return []
+    pts = cloud[far]
+    pairs = cKDTree(pts).query_pairs(config.cluster_m, output_type="ndarray")
+    from scipy.sparse import coo_matrix
+
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(pts),) * 2)
+    n, which = connected_components(graph, directed=False)
+    clusters = []
+    for k in range(n):
+        members = np.flatnonzero(which == k)
+        near_labels = labels[j[far[members]]]
+        at = LABELS[int(np.bincount(near_labels, minlength=len(LABELS)).argmax())]
+        c = pts[members]
+        extent_mm = float(1e3 * np.linalg.norm(c.max(0) - c.min(0)))
+        centre = tuple(float(v) for v in c.mean(0))
+        clusters.append(Unexplained(len(members), centre, extent_mm, at))
+    return sorted(clusters, key=lambda u: -u.points)
