@@ -76,13 +76,15 @@ class ScanRow(NamedTuple):
 
 
 class MotorResult(NamedTuple):
-    """A motor's run: its rows, whether it ended on a refusal, the PNG and the HTML report."""
+    """A motor's run: its rows, whether it ended on a refusal, the PNG, the HTML report and the
+    condition report's line ("" without one)."""
 
     motor_id: str
     rows: list[ScanRow]
     stopped: str
     png: Path
     report: Path
+    condition: str = ""
 
 
 class SimulatedStation:
@@ -230,9 +232,15 @@ def run_motor(
             )
         )
         scans.append(scan_record(rows[-1], station, answer.joint_path.q))
+    report = None
+    if scans:  # what the scans say of the part's condition
+        try:
+            report = client.condition(session.session_id).model_dump(mode="json")
+        except ServiceCallError as exc:
+            stopped += f"; no condition report ({exc.status_code}): {exc.detail}"
     client.end_session(session.session_id)
     return write_motor(station, motor_id, out, rows, scans, stopped, planner, args.goal,
-                       f"vpp demo: {motor_id}")  # fmt: skip
+                       f"vpp demo: {motor_id}", report)  # fmt: skip
 
 
 def record_estimate(
@@ -260,8 +268,10 @@ def done_line(
 def write_motor(
     station: SimulatedStation, motor_id: str, out: Path, rows: list[ScanRow],
     scans: list[ScanRecord], stopped: str, planner: str, goal_pct: float, title: str,
+    condition_report: dict | None = None,
 ) -> MotorResult:  # fmt: skip
-    """A finished part's PNG, run file and HTML report (both demos write them alike)."""
+    """A finished part's PNG, run file and HTML report (both demos write them alike), with the
+    condition report where the service gave one."""
     png = render_coverage(
         station.coverage, station.part.coverable, station.T_object_cameras,
         out / f"{motor_id}.png", occluders=station.occluders, title=title,
@@ -269,9 +279,19 @@ def write_motor(
     run_file = write_run(
         out, station.coverage, station.part.coverable, tuple(scans),
         motor_id=motor_id, planner=planner, stopped=stopped, goal_pct=goal_pct,
+        condition_report=condition_report,
     )  # fmt: skip
     report = build_report(find_runs(run_file), out / f"{motor_id}.html", title)
-    return MotorResult(motor_id, rows, stopped, png, report)
+    return MotorResult(motor_id, rows, stopped, png, report, condition_line(condition_report))
+
+
+def condition_line(report: dict | None) -> str:
+    """The condition report in one line: the tags said and the components not seen."""
+    if report is None:
+        return ""
+    unseen = [c["component"] for c in report["components"] if c["state"] == "unseen"]
+    tags = ", ".join(report["tags"]) or "nothing missing, broken or attached"
+    return f"condition: {tags}" + (f" (not seen: {', '.join(unseen)})" if unseen else "")
 
 
 def scan_record(row: ScanRow, station: SimulatedStation, q_path: object) -> ScanRecord:
@@ -293,6 +313,8 @@ def print_result(result: MotorResult) -> None:
     """A motor's outcome as both demos print it: why it stopped, its table, its files."""
     print(f"\n{result.motor_id}: {result.stopped}")
     print(format_rows(result.rows))
+    if result.condition:
+        print(result.condition)
     print(f"picture: {result.png}\nreport: {result.report}")
 
 

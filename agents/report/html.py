@@ -36,6 +36,9 @@ TABLE_FIELDS = (
     ("fallback", "fallback", "{}"),
 )
 _CAMERA, _PATH = "#1A1A1A", "#CC79A7"
+# the condition report's marks (Okabe-Ito, and a symbol each, so colour alone tells nothing)
+_MARKS = {"missing": (OKABE_ITO[3], "x"), "damaged": (OKABE_ITO[1], "diamond"),
+          "attachment": (OKABE_ITO[0], "square"), "unseen": ("#999999", "circle-open")}  # fmt: skip
 
 
 def _trace3d(points: np.ndarray, name: str, mode: str = "lines", **style) -> go.Scatter3d:
@@ -91,6 +94,8 @@ def _part_view(run: RunRecord, mesh: trimesh.Trimesh) -> go.Figure:
                 line={"color": _PATH, "width": 4},
             )
         )
+    for trace in _condition_marks(run):
+        fig.add_trace(trace)
     fig.update_layout(
         scene=_zoomed_scene(v, run),
         height=620,
@@ -99,6 +104,49 @@ def _part_view(run: RunRecord, mesh: trimesh.Trimesh) -> go.Figure:
         legend={"x": 0.0, "y": 1.0},
     )
     return fig
+
+
+def _condition_marks(run: RunRecord) -> list[go.Scatter3d]:
+    """One marker trace per kind of finding of the condition report: missing, damaged and unseen
+    components at their centres, attachments at their material's centre."""
+    report = run.condition_report
+    if not report:
+        return []
+    found: dict[str, list[tuple[list[float], str]]] = {k: [] for k in _MARKS}
+    for c in report["components"]:
+        if c["state"] in ("missing", "damaged", "unseen"):
+            found[c["state"]].append((c["centre_object_m"], f"{c['component']} {c['state']}"))
+    for d in report["deviations"]:
+        if d["kind"] == "attachment":
+            found["attachment"].append((d["centre_object_m"], f"{d['tag']} ({d['size_mm']} mm)"))
+    traces = []
+    for kind, marks in found.items():
+        if marks:
+            colour, symbol = _MARKS[kind]
+            traces.append(_trace3d(np.array([m[0] for m in marks], dtype=float), kind,
+                                   mode="markers+text", text=[m[1] for m in marks],
+                                   marker={"size": 9, "color": colour, "symbol": symbol,
+                                           "line": {"color": "#000000", "width": 1}}))  # fmt: skip
+    return traces
+
+
+def _condition_table(run: RunRecord) -> str:
+    """The condition report as a table: each component's state and confidence, the tags said."""
+    report = run.condition_report
+    if not report:
+        return ""
+    rows = "".join(
+        f'<tr data-component="{html.escape(c["component"])}"><td>{html.escape(c["component"])}'
+        f'</td><td data-field="state">{html.escape(c["state"])}</td>'
+        f"<td>{100 * c['confidence']:.0f} %</td><td>{100 * c['looked']:.0f} %</td></tr>"
+        for c in report["components"]
+    )
+    tags = ", ".join(report["tags"]) or "none"
+    return (f'<h3>Condition from the scans</h3><p class="condition-tags">Tags said: '
+            f"{html.escape(tags)} (intact reference {html.escape(str(report['reference']['name']))}"
+            f", fit {report['reference']['fit_mm']} mm)</p><table class=\"scans condition\">"
+            "<tr><th>component</th><th>state</th><th>confidence</th><th>looked at</th></tr>"
+            f"{rows}</table>")  # fmt: skip
 
 
 def _zoomed_scene(vertices: np.ndarray, run: RunRecord) -> dict:
@@ -213,7 +261,7 @@ def _section(run: RunRecord, mesh: trimesh.Trimesh, include_js: bool) -> str:
     return (
         f'<section class="run" id="run-{html.escape(run.motor_id)}">'
         f"<h2>{html.escape(run.motor_id)}</h2><p>{summary}</p>{_legend()}"
-        f'<div class="view">{view}</div>{_table(run)}{plots}</section>'
+        f'<div class="view">{view}</div>{_condition_table(run)}{_table(run)}{plots}</section>'
     )
 
 

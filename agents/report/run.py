@@ -90,6 +90,8 @@ class RunRecord:
             (0 covered, 1 coverable but missed, 2 never coverable).
         scans: the scans in order.
         condition: the part's condition (returns suites), "" if none.
+        condition_report: what the scans said of the part's condition (the JSON form of
+            ``agents.inspection.ConditionReport``), None where no report was made.
     """
 
     motor_id: str
@@ -102,6 +104,7 @@ class RunRecord:
     face_classes: str
     scans: tuple[ScanRecord, ...]
     condition: str = ""
+    condition_report: dict | None = None
 
     def classes(self) -> np.ndarray:
         """(F,) int8 coverage class per face."""

@@ -1,0 +1,87 @@
+"""The condition report's parts on their own: the similarity fit, the alignment of a reference
+to a moved copy of itself, the tag model's fit and threshold, the model file."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from agents.common.frames import rot_z
+from agents.inspection.alignment import align, umeyama
+from agents.inspection.condition_model import ConditionModel, fit_tag
+from agents.inspection.references import AtlasConfig, ReferenceAtlas
+
+
+@pytest.fixture(scope="module")
+def small_atlas(tmp_path_factory) -> ReferenceAtlas:
+    config = AtlasConfig(per_family=2, n_samples=4096)
+    return ReferenceAtlas.default(config, tmp_path_factory.mktemp("atlas"))
+
+
+def test_umeyama_recovers_a_known_similarity():
+    rng = np.random.default_rng(0)
+    src = rng.normal(size=(200, 3))
+    R = rot_z(37.0)[:3, :3] @ rot_z(-80.0)[:3, :3].T
+    s, t = 1.3, np.array([0.1, -0.2, 0.05])
+    s_hat, R_hat, t_hat = umeyama(src, s * src @ R.T + t)
+    assert s_hat == pytest.approx(s, rel=1e-9)
+    assert np.allclose(R_hat, R, atol=1e-9) and np.allclose(t_hat, t, atol=1e-9)
+
+
+def test_the_atlas_is_cached_and_read_back_the_same(small_atlas, tmp_path):
+    assert len(small_atlas) == 4 and {r.name.split("/")[0] for r in small_atlas.references} == {
+        "classic", "offset"}  # fmt: skip
+    path = tmp_path / "atlas.npz"
+    small_atlas.save(path)
+    again = ReferenceAtlas.load(path, small_atlas.config)
+    for a, b in zip(small_atlas.references, again.references, strict=True):
+        assert a.name == b.name and np.array_equal(a.labels, b.labels)
+        assert np.allclose(a.points, b.points, atol=1e-6)
+    with pytest.raises(ValueError, match="other settings"):
+        ReferenceAtlas.load(path, AtlasConfig(per_family=3, n_samples=4096))
+
+
+def test_a_reference_turned_scaled_and_moved_is_aligned_back(small_atlas):
+    ref = small_atlas.references[1]
+    # the part as a cell would see it: turned 30 deg on the table, 1.1x, shifted; its top half
+    R = rot_z(30.0)[:3, :3]
+    part = (ref.points * 1.1) @ R.T + np.array([0.01, -0.02, 0.0])
+    part = part[part[:, 2] > np.median(part[:, 2])]
+    start = rot_z(40.0)[:3, :3].T  # a clamping 10 deg off, as the prior may give it
+    best = align(small_atlas, part, [start])[0]
+    assert best.reference == 1
+    assert best.scale == pytest.approx(1 / 1.1, rel=0.01)
+    assert best.residual_m < 5e-4
+    assert np.allclose(best.to_object(best.to_reference(part)), part, atol=1e-9)
+
+
+def test_a_tag_model_separates_separable_evidence_at_the_precision_asked():
+    rng = np.random.default_rng(1)
+    y = rng.random(300) < 0.2
+    rows = [{"near": float(v), "noise": float(n)}
+            for v, n in zip(np.where(y, 0.2, 0.9) + rng.normal(0, 0.05, 300),
+                            rng.normal(size=300), strict=True)]  # fmt: skip
+    model, cv = fit_tag(rows, list(y), ("near", "noise"), precision=0.95)
+    assert cv["precision"] >= 0.95 and cv["recall"] > 0.95
+    assert model.probability({"near": 0.2, "noise": 0.0}) > 0.9
+    assert model.probability({"near": 0.9, "noise": 0.0}) < 0.1
+
+
+def test_a_tag_that_cannot_reach_the_precision_is_never_said():
+    rng = np.random.default_rng(2)
+    rows = [{"x": float(v)} for v in rng.normal(size=200)]
+    model, cv = fit_tag(rows, list(rng.random(200) < 0.3), ("x",), precision=0.95)
+    assert model.threshold == 1.0 and np.isnan(cv["precision"])
+
+
+def test_the_model_file_round_trips_and_a_bad_one_is_refused(tmp_path):
+    rows = [{"x": float(v)} for v in np.linspace(0, 1, 40)]
+    tag, _ = fit_tag(rows, [r["x"] > 0.5 for r in rows], ("x",))
+    ConditionModel({"missing:pinion": tag}, record={"episodes": 40}).save(tmp_path / "m.json")
+    again = ConditionModel.load(tmp_path / "m.json")
+    assert again.tags["missing:pinion"] == tag and again.record == {"episodes": 40}
+    (tmp_path / "bad.json").write_text(json.dumps({"tags": {"x": {"features": 1}}}))
+    with pytest.raises(ValueError, match="not a condition model"):
+        ConditionModel.load(tmp_path / "bad.json")
