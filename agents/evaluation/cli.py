@@ -42,6 +42,7 @@ from motorgen.ray_cluster import RayUnavailableError, ray_requested
 
 __all__ = ["main"]
 
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="vpp-eval", description=__doc__.splitlines()[0], formatter_class=HelpFormatter
@@ -80,11 +81,14 @@ def _parser() -> argparse.ArgumentParser:
         choices=["coverable", "surface"],
         help="Psi against the coverable ceiling or the whole surface",
     )
-    p.add_argument("--stop", default=None,
-                   help="what ends an episode: oracle (the true coverage reaches the goal: the "
-                   "default, no estimate recorded), estimate (the coverage estimate's stop rule, "
-                   "as the service's done), fixed or change (model-free baselines); with --suite "
-                   "a comma-separated list, each agent once per stop (agents.evaluation.stopping)")
+    p.add_argument(
+        "--stop",
+        default=None,
+        help="what ends an episode: oracle (the true coverage reaches the goal: the "
+        "default, no estimate recorded), estimate (the coverage estimate's stop rule, "
+        "as the service's done), fixed or change (model-free baselines); with --suite "
+        "a comma-separated list, each agent once per stop (agents.evaluation.stopping)",
+    )
     p.add_argument("--artefacts", default="none", choices=["none", "realistic"],
                    help="scanner artefacts on the clouds the planners see (coverage is counted "
                    "on the true part either way)")  # fmt: skip

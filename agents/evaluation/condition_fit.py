@@ -28,7 +28,12 @@ from tqdm import tqdm
 from agents.common.cli_checks import HelpFormatter, add_version, check_output_file, command_args
 from agents.env.conditions import CONDITIONS
 from agents.evaluation.condition_metrics import TAGS, tag_counts
-from agents.inspection.condition_model import TAG_FEATURES, ConditionModel, fit_tag
+from agents.inspection.condition_model import (
+    TAG_FEATURES,
+    ConditionModel,
+    fit_tag,
+    precision_target,
+)
 from motorgen.export import atomic_write
 
 __all__ = ["episode_features", "main", "score"]
@@ -58,6 +63,7 @@ def episode_features(folder: Path, estimator: Any | None = None) -> Iterator[dic
     computed once and kept in the folder's ``features.jsonl`` (a line per episode, appended as
     each is done, so an interrupted run resumes)."""
     from agents.inspection import ConditionEstimator
+    from agents.inspection.condition import EVIDENCE_VERSION
 
     cache = Path(folder) / FEATURES_FILE
     done: dict[str, dict[str, Any]] = {}
@@ -65,31 +71,35 @@ def episode_features(folder: Path, estimator: Any | None = None) -> Iterator[dic
         for line in cache.read_text().splitlines():
             if line.strip():
                 row = json.loads(line)
-                done[row["episode"]] = row
+                if row.get("version") == EVIDENCE_VERSION:  # older evidence is computed again
+                    done[row["episode"]] = row
     files = _episodes(folder)
     todo = [f for f in files if f.name not in done]
-    if todo:
-        estimator = estimator or ConditionEstimator.default()
+    if todo:  # the evidence needs no fitted model (it is what a model is fitted on)
+        estimator = estimator or ConditionEstimator.default(model=ConditionModel({}))
         with cache.open("a") as fh:
             for f in tqdm(todo, desc="condition evidence", unit="episode", file=sys.stderr):
                 with np.load(f, allow_pickle=False) as z:
                     meta = json.loads(str(z["meta"]))
                     _, values = estimator.evidence(z["cloud"], list(z["T"]))
-                row = {"episode": f.name, "meta": meta, "values": values}
+                row = {"episode": f.name, "version": EVIDENCE_VERSION, "meta": meta,
+                       "values": values}  # fmt: skip
                 fh.write(json.dumps(row) + "\n")
                 fh.flush()
                 done[f.name] = row
     return (done[f.name] for f in files)
 
 
-def fit(rows: Sequence[dict[str, Any]], precision: float) -> ConditionModel:
-    """The condition model of training rows (every tag with >= 3 positive episodes)."""
+def fit(rows: Sequence[dict[str, Any]], precision: float | None = None) -> ConditionModel:
+    """The condition model of training rows (every tag with >= 3 positive episodes), each tag's
+    threshold at ``precision`` or its kind's target (``condition_model.PRECISION_TARGETS``)."""
     tags = {}
     for tag, features in TAG_FEATURES.items():
         labels = [tag in r["meta"]["tags"] for r in rows]
         if sum(labels) < 3:
             continue
-        tags[tag], _ = fit_tag([r["values"] for r in rows], labels, features, precision)
+        target = precision if precision is not None else precision_target(tag)
+        tags[tag], _ = fit_tag([r["values"] for r in rows], labels, features, target)
     return ConditionModel(tags, record={"episodes": len(rows), "precision_target": precision})
 
 
@@ -135,7 +145,9 @@ def _parser() -> argparse.ArgumentParser:
     f = sub.add_parser("fit", help="fit the condition model", formatter_class=HelpFormatter)
     f.add_argument("--episodes", type=Path, action="append", required=True,
                    help="a folder of collected training episodes (repeatable)")  # fmt: skip
-    f.add_argument("--precision", type=float, default=0.95, help="precision target per tag")
+    f.add_argument("--precision", type=float, default=None,
+                   help="one precision target for every tag (default: 0.95 for missing "
+                   "components, 0.90 broken and attachments, 0.80 dents and gouges)")  # fmt: skip
     f.add_argument("--out", type=Path, required=True, help="the model's .json")
     s = sub.add_parser("score", help="score a model on episodes", formatter_class=HelpFormatter)
     s.add_argument("--episodes", type=Path, action="append", required=True,
@@ -176,7 +188,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     check_output_file(parser, "--out", args.out, (".json",))
     rows = _folders(parser, args.episodes)
     if args.command == "fit":
-        if not 0.5 <= args.precision < 1.0:
+        if args.precision is not None and not 0.5 <= args.precision < 1.0:
             parser.error(f"--precision {args.precision} must be in [0.5, 1)")
         model = fit(rows, args.precision)
         record = {**model.record, "command": f"vpp-fit-condition {command_args(argv)}",

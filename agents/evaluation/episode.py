@@ -224,8 +224,11 @@ def summarise(records: Sequence[EpisodeRecord], goal_pct: float = 90.0) -> list[
                 "path_length_rad": mean_std([r.path_length_rad for r in rs]),
                 "path_duration_s": mean_std([r.path_duration_s for r in rs]),
                 **(stop_metrics(rs, goal_pct) if any(r.estimates for r in rs) else {}),
-                **({"condition": condition_metrics(rs)}
-                   if any(r.condition_tags is not None for r in rs) else {}),
+                **(
+                    {"condition": condition_metrics(rs)}
+                    if any(r.condition_tags is not None for r in rs)
+                    else {}
+                ),
             }
         )
     return rows

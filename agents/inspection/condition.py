@@ -35,6 +35,7 @@ if TYPE_CHECKING:
     from agents.planning.shape_prior import ShapePrior
 
 __all__ = [
+    "EVIDENCE_VERSION",
     "STATES",
     "ComponentState",
     "ConditionEstimator",
@@ -47,6 +48,8 @@ __all__ = [
 ]
 
 STATES = ("present", "missing", "damaged", "unseen")
+# the evidence's features change with this number: a model is fitted on one version's features
+EVIDENCE_VERSION = 1
 # which tags make a component missing or damaged
 _MISSING = {c: f"missing:{c}" for c in ("solenoid", "pinion", "terminals", "through_bolts", "ear")}
 _DAMAGED = {"flange": ("broken:flange",), "ear": ("broken:ear",), "nose": ("broken:nose",),
@@ -162,6 +165,11 @@ def evidence_features(
                        f"{name}.distal_near": max(e.distal_near for e in found),
                        f"{name}.distal_sunk_mm": min(e.distal_sunk_mm for e in found),
                        f"{name}.shift_mm": best.shift_mm})  # fmt: skip
+    for name in ("housing", "solenoid"):  # a pit every aligned reference's surface shows
+        found = [e for _, ev, _ in per_reference for e in ev if e.component == name]
+        deepest = min(found, key=lambda e: e.pit_mm, default=None)
+        values[f"{name}.pit_mm"] = deepest.pit_mm if deepest else 0.0
+        values[f"{name}.pit_points"] = float(deepest.pit_points) if deepest else 0.0
     for zone, components in _ZONES.items():
         per_ref = []
         for _, _, unexplained in per_reference:
@@ -205,14 +213,16 @@ class ConditionEstimator:
         self.evidence_config = evidence_config or EvidenceConfig()
 
     @classmethod
-    def default(cls, prior: ShapePrior | None = None) -> ConditionEstimator:
-        """The default prior with the shipped condition model."""
+    def default(
+        cls, prior: ShapePrior | None = None, model: ConditionModel | None = None
+    ) -> ConditionEstimator:
+        """The default prior (or ``prior``) with the shipped condition model (or ``model``)."""
         if prior is None:
             from agents.planning.registry import DEFAULT_POLICY, resolve_planner_file
             from agents.planning.shape_prior import ShapePrior
 
             prior = ShapePrior.load(resolve_planner_file(DEFAULT_POLICY))
-        return cls(prior, ConditionModel.load())
+        return cls(prior, model or ConditionModel.load())
 
     def evidence(
         self, points_object: np.ndarray, T_object_scans: Sequence[np.ndarray]

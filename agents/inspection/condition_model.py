@@ -24,7 +24,15 @@ import numpy as np
 from agents.common.assets import asset_path
 from motorgen.export import atomic_write
 
-__all__ = ["COMPONENT_FEATURES", "TAG_FEATURES", "ConditionModel", "TagModel", "fit_tag"]
+__all__ = [
+    "COMPONENT_FEATURES",
+    "PRECISION_TARGETS",
+    "TAG_FEATURES",
+    "ConditionModel",
+    "TagModel",
+    "fit_tag",
+    "precision_target",
+]
 
 COMPONENT_FEATURES = ("looked", "near", "far", "sunk_mm", "distal_near", "distal_sunk_mm",
                       "shift_mm")  # fmt: skip
@@ -35,6 +43,18 @@ def _of(component: str) -> tuple[str, ...]:
 
 
 _GLOBAL = ("residual_mm",)
+_PITS = ("housing.pit_mm", "housing.pit_points", "solenoid.pit_mm", "solenoid.pit_points")
+# the precision each tag's threshold is chosen for: the condition report's targets (missing
+# components 95 %, broken features and attachments 90 %, dents and gouges 80 %)
+PRECISION_TARGETS: dict[str, float] = {"missing": 0.95, "broken": 0.90, "attachment": 0.90,
+                                       "dent": 0.80, "gouge": 0.80}  # fmt: skip
+
+
+def precision_target(tag: str) -> float:
+    """The precision a tag's threshold is chosen for (``PRECISION_TARGETS`` by its kind)."""
+    return PRECISION_TARGETS[tag.split(":")[0]]
+
+
 # the evidence each tag reads (names of ``agents.inspection.condition.evidence_features``)
 TAG_FEATURES: dict[str, tuple[str, ...]] = {
     "missing:solenoid": (*_of("solenoid"), *_GLOBAL),
@@ -45,8 +65,8 @@ TAG_FEATURES: dict[str, tuple[str, ...]] = {
     "broken:flange": (*_of("flange"), *_GLOBAL),
     "broken:ear": (*_of("ear"), *_GLOBAL),
     "broken:nose": (*_of("nose"), *_GLOBAL),
-    "dent": (*_of("housing"), *_of("solenoid"), *_GLOBAL),
-    "gouge": (*_of("housing"), *_of("solenoid"), *_GLOBAL),
+    "dent": (*_PITS, *_of("housing"), *_of("solenoid"), *_GLOBAL),
+    "gouge": (*_PITS, *_of("housing"), *_of("solenoid"), *_GLOBAL),
     "attachment:bracket": ("unexplained.rear_max", "unexplained.rear_sum", *_GLOBAL),
     "attachment:cable": ("unexplained.terminal_max", "unexplained.terminal_sum", *_GLOBAL),
 }

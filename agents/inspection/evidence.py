@@ -15,6 +15,8 @@ a few millimetres further back than the reference), and then, per component:
   leaves the end cap a head's height below where the head's top would be;
 - ``distal_near`` / ``distal_sunk_mm``: the same on its distal surface only (samples more than
   3 mm from any other component's), where a neighbour cannot stand in for it;
+- ``pit_mm`` / ``pit_points``: on the yoke and the solenoid can, the deepest cluster of scanned
+  points inside a cylinder fitted to the cloud there (``agents.inspection.surface``): a dent;
 - ``shift_mm``: how far the component had to be nudged (the terminals start from the solenoid's
   nudge: they sit on its cap).
 
@@ -36,6 +38,7 @@ from scipy.spatial import cKDTree
 
 from agents.inspection.alignment import Alignment
 from agents.inspection.references import Reference
+from agents.inspection.surface import pits
 from agents.scanner import CameraModel
 from agents.scanner.raycast import RayScene
 from agents.scanner.visibility import visible
@@ -76,6 +79,8 @@ class ComponentEvidence(NamedTuple):
     distal_sunk_mm: float
     shift_mm: float
     centre_object_m: tuple[float, float, float]
+    pit_mm: float = 0.0
+    pit_points: int = 0
 
 
 class Unexplained(NamedTuple):
@@ -89,11 +94,21 @@ class Unexplained(NamedTuple):
 
 # a component mounted on another starts its nudge from its carrier's
 _CARRIED_BY = {"terminals": "solenoid", "pinion": "nose"}
+# bolt heads stand a few millimetres proud of the end cap's face, across the motor's axis:
+# nudged along the axis, a missing one's samples would slide onto that face and look explained
+_ACROSS_AXIS = ("through_bolts",)
 
 
-def _nudge(samples: np.ndarray, tree: cKDTree, limit_m: float, steps: int = 4) -> np.ndarray:
+def _nudge(
+    samples: np.ndarray,
+    tree: cKDTree,
+    limit_m: float,
+    fixed_axis: np.ndarray | None = None,
+    steps: int = 4,
+) -> np.ndarray:
     """The translation (<= ``limit_m``) that moves ``samples`` onto the cloud: the median of
-    their offsets to their nearest scanned points within reach, a few times."""
+    their offsets to their nearest scanned points within reach, a few times; none along
+    ``fixed_axis`` (a unit vector) when given."""
     shift = np.zeros(3)
     for _ in range(steps):
         d, j = tree.query(samples + shift, distance_upper_bound=2.0 * limit_m)
@@ -101,6 +116,8 @@ def _nudge(samples: np.ndarray, tree: cKDTree, limit_m: float, steps: int = 4) -
         if ok.sum() < 5:
             break
         step = np.median(tree.data[j[ok]] - (samples[ok] + shift), axis=0)
+        if fixed_axis is not None:
+            step -= (step @ fixed_axis) * fixed_axis
         shift = shift + step
         norm = np.linalg.norm(shift)
         if norm > limit_m:
@@ -152,6 +169,7 @@ def component_evidence(
                            process=False)  # fmt: skip
     looked = _looked(mesh, camera, T_object_scans, points, normals)
     placed = points.copy()
+    axis = alignment.normals_to_object(np.array([1.0, 0.0, 0.0]))  # the motor's axis
     out = []
     shifts: dict[str, np.ndarray] = {}
     for name in COMPONENTS:
@@ -161,7 +179,8 @@ def component_evidence(
         at = idx[looked[idx]]
         shift = shifts.get(_CARRIED_BY.get(name, ""), np.zeros(3))
         if name not in ("housing", "end_cap") and len(at) >= 5:  # the body the alignment fits
-            shift = shift + _nudge(points[at] + shift, tree, config.nudge_m)
+            fixed = axis if name in _ACROSS_AXIS else None
+            shift = shift + _nudge(points[at] + shift, tree, config.nudge_m, fixed)
         shifts[name] = shift
         placed[idx] = points[idx] + shift
         d, j = tree.query(placed[at]) if len(at) else (np.empty(0), np.empty(0, dtype=int))
@@ -185,7 +204,40 @@ def component_evidence(
                 centre_object_m=tuple(float(v) for v in placed[idx].mean(0)),
             )
         )
+    out = _with_pits(out, reference, alignment, cloud, placed, config)
     return out, _unexplained(cloud, placed, reference.labels, config)
+
+
+# the round surfaces a dent or a gouge is looked for on, and how far inside their main
+# cylinder's ends (a member's crimp or band lies a few millimetres off the reference's) [m]
+_ROUND = ("housing", "solenoid")
+_END_CLEARANCE_M = 0.006
+
+
+def _with_pits(
+    evidence: list[ComponentEvidence],
+    reference: Reference,
+    alignment: Alignment,
+    cloud: np.ndarray,
+    placed: np.ndarray,
+    config: EvidenceConfig,
+) -> list[ComponentEvidence]:
+    d, j = cKDTree(placed).query(cloud)
+    out = []
+    for e in evidence:
+        if e.component not in _ROUND:
+            out.append(e)
+            continue
+        label = LABELS.index(e.component)
+        on = (reference.labels[j] == label) & (d <= config.unexplained_m)
+        on &= reference.other_distance[j] >= 2 * config.distal_m
+        pts = alignment.to_reference(cloud[on])
+        x_lo, x_hi = reference.round_range(e.component)
+        x_lo, x_hi = x_lo + _END_CLEARANCE_M, x_hi - _END_CLEARANCE_M
+        pts = pts[(pts[:, 0] > x_lo) & (pts[:, 0] < x_hi)]
+        pit = pits(pts)
+        out.append(e._replace(pit_mm=1e3 * pit.depth_m / alignment.scale, pit_points=pit.points))
+    return out
 
 
 def _unexplained(

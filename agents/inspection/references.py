@@ -93,6 +93,23 @@ class Reference:
             out[mine] = cKDTree(self.points[~mine]).query(self.points[mine])[0]
         return out
 
+    def round_range(self, name: str) -> tuple[float, float]:
+        """The x range [m] of component ``name``'s main cylinder (its samples within 0.5 mm of a
+        cylinder fitted to them: the yoke without its seam bands, the solenoid's can without
+        its crimp and cap), where a dent or a gouge is looked for."""
+        from agents.inspection.surface import fit_cylinder
+
+        cache = self.__dict__.setdefault("_round", {})
+        if name not in cache:
+            pts = self.points[self.component(name)]
+            if len(pts) < 30:
+                cache[name] = (0.0, 0.0)
+            else:
+                _, r = fit_cylinder(pts)
+                on = pts[np.abs(r) < 5e-4, 0]
+                cache[name] = (float(on.min()), float(on.max())) if len(on) else (0.0, 0.0)
+        return cache[name]
+
     @cached_property
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """(low, high) corners of its samples' box."""
