@@ -128,6 +128,23 @@ def score(rows: Sequence[dict[str, Any]], model: ConditionModel) -> dict[str, An
     return {"episodes": len(rows), "all": table(range(len(rows))), "by_condition": by_condition}
 
 
+def _picture(
+    folders: Sequence[Path], rows: Sequence[dict[str, Any]], model: ConditionModel, path: Path
+) -> None:
+    """The report of the first episode whose part misses a component, as a picture."""
+    from agents.evaluation.condition_plot import plot_condition
+    from agents.inspection import ConditionEstimator
+
+    chosen = next((r for r in rows if any(t.startswith("missing:") for t in r["meta"]["tags"])),
+                  rows[0])  # fmt: skip
+    file = next(f / chosen["episode"] for f in folders if (f / chosen["episode"]).is_file())
+    with np.load(file, allow_pickle=False) as z:
+        cloud, poses = z["cloud"], list(z["T"])
+    report = ConditionEstimator.default(model=model).report(cloud, poses)
+    truth = ", ".join(chosen["meta"]["tags"]) or "intact"
+    plot_condition(report, cloud, path, f"{chosen['episode'][:-4]} (manifest: {truth}); said")
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="vpp-fit-condition", description=__doc__.splitlines()[0],
                                 formatter_class=HelpFormatter)  # fmt: skip
@@ -154,6 +171,12 @@ def _parser() -> argparse.ArgumentParser:
                    help="a folder of collected held-out episodes (repeatable)")  # fmt: skip
     s.add_argument("--model", type=Path, default=None, help="default: the shipped model")
     s.add_argument("--out", type=Path, required=True, help="the scores' .json")
+    s.add_argument(
+        "--picture",
+        type=Path,
+        default=None,
+        help="a PNG of one report (the first episode with a missing component)",
+    )
     return p
 
 
@@ -204,8 +227,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         model = ConditionModel.load(args.model)
     except ValueError as exc:
         parser.error(f"--model: {exc}")
+    if args.picture is not None:
+        check_output_file(parser, "--picture", args.picture, (".png",))
     result = {"command": f"vpp-fit-condition {command_args(argv)}", **score(rows, model)}
     atomic_write(args.out, json.dumps(result, indent=1).encode())
+    if args.picture is not None:
+        _picture(args.episodes, rows, model, args.picture)
     for tag, m in result["all"].items():
         if m["parts"] or m["said"]:
             print(f"{tag:24s} parts {m['parts']:3d} said {m['said']:3d} precision "

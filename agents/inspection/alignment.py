@@ -17,6 +17,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from agents.common.frames import rot_z
 from agents.inspection.references import Reference, ReferenceAtlas
 
 __all__ = ["AlignConfig", "Alignment", "align", "umeyama"]
@@ -31,6 +32,11 @@ class AlignConfig:
         screen_points, screen_iterations: every reference in every start is screened with this
             many cloud points and steps, the best ``second`` of them ``second_iterations`` more.
         refine: screened alignments refined with ``fit_points`` and ``iterations``.
+        yaw_starts, yaw_references: the best ``yaw_references`` references of each layout
+            family are screened again
+            from ``yaw_starts`` turns about the table's axis of each start: a part standing on
+            its end cap is nearly round about it, and the prior's yaw of it may be half a turn
+            off (what the solenoid, the ear and the flange's holes tell apart).
     """
 
     keep: float = 0.8
@@ -41,6 +47,8 @@ class AlignConfig:
     refine: int = 4
     fit_points: int = 2000
     iterations: int = 25
+    yaw_starts: int = 8
+    yaw_references: int = 4
 
 
 class Alignment(NamedTuple):
@@ -101,9 +109,10 @@ def _icp(ref: Reference, cloud: np.ndarray, s: float, R: np.ndarray, t: np.ndarr
 
 def _start(ref: Reference, cloud: np.ndarray, R: np.ndarray) -> tuple[float, np.ndarray]:
     """Scale and translation that put the rotated cloud's box on the reference's: the extent
-    along the motor axis sets the scale (the axis is seen end to end from any side)."""
+    along the motor axis sets the scale (the axis is seen end to end from any side). The box is
+    the cloud's 2-98 % one: a cable stub or a bracket must not stretch it."""
     turned = cloud @ R.T
-    lo, hi = turned.min(0), turned.max(0)
+    lo, hi = np.percentile(turned, (2.0, 98.0), axis=0)
     rlo, rhi = ref.bounds
     s = float((rhi[0] - rlo[0]) / max(hi[0] - lo[0], 1e-6))
     s = float(np.clip(s, 0.5, 2.0))
@@ -139,6 +148,21 @@ def align(
             s, t = _start(ref, cloud, R)
             s, R1, t1, res = _icp(ref, screen, s, R, t, config.screen_iterations, config.keep)
             screened.append((res, k, s, R1, t1))
+    screened.sort(key=lambda x: x[0])
+    ranked = list(dict.fromkeys(k for _, k, *_ in screened))
+    families = {atlas.references[k].family for k in ranked}
+    best_refs = [k for f in sorted(families)
+                 for k in [k for k in ranked if atlas.references[k].family == f][
+                     : config.yaw_references]]  # fmt: skip
+    turns = [rot_z(360.0 * i / config.yaw_starts)[:3, :3] for i in range(1, config.yaw_starts)]
+    for k in best_refs:
+        ref = atlas.references[k]
+        for R0 in rotations:
+            for turn in turns:
+                R = R0 @ turn.T  # the start's clamping turned further about the table's axis
+                s, t = _start(ref, cloud, R)
+                s, R1, t1, res = _icp(ref, screen, s, R, t, config.screen_iterations, config.keep)
+                screened.append((res, k, s, R1, t1))
     screened.sort(key=lambda x: x[0])
     second = []
     for _, k, s, R, t in screened[: config.second]:

@@ -74,6 +74,11 @@ class Reference:
     normals: np.ndarray
     labels: np.ndarray
 
+    @property
+    def family(self) -> str:
+        """Its layout family (``classic``, ``offset``)."""
+        return self.name.split("/")[0]
+
     @cached_property
     def tree(self) -> cKDTree:
         """A k-d tree of its samples (the alignment's correspondences)."""

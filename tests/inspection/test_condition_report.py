@@ -1,0 +1,75 @@
+"""The condition report on real scans: a part without its solenoid is told from the same part
+intact after the default planner's own stop, and a component no view took is ``unseen``."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import motorgen
+from agents.env import make_env
+from agents.evaluation.condition_samples import true_seen_fractions
+from agents.evaluation.episode import run_episode
+from agents.evaluation.planners import make_planner, stop_env_kwargs
+from agents.inspection import ConditionEstimator
+from motorgen.conditions import Missing
+
+@pytest.fixture(scope="module")
+def parts(tmp_path_factory):
+    """One held-out motor, intact and without its solenoid (and so its terminals), as a folder of
+    STLs with each part's face labels beside it."""
+    seed = next(s for s in (motorgen.motor_seed(9090, i) for i in range(50)) if s % 5 == 0)
+    params = motorgen.sample(seed)
+    out = tmp_path_factory.mktemp("parts")
+    for name, variant in (("intact", motorgen.INTACT),
+                          ("no_solenoid", motorgen.Variant(defects=(Missing("solenoid"),
+                                                                    Missing("terminals"))))):  # fmt: skip
+        motor = motorgen.build_motor(params, variant)
+        motor.mesh.export(out / f"{name}.stl")
+        np.save(out / f"{name}.labels.npy", motor.labels)
+    return out
+
+
+@pytest.fixture(scope="module")
+def estimator():
+    return ConditionEstimator.default()
+
+
+def _play(parts, index, estimator):
+    planner = make_planner("shape_prior", "estimate")
+    env = make_env(motors=str(parts), split="all", **stop_env_kwargs("estimate"))
+    record = run_episode(env, planner, seed=0, motor_index=index, condition=estimator)
+    env.close()
+    return record
+
+
+def test_a_missing_solenoid_is_told_from_the_intact_part(parts, estimator):
+    names = [p.stem for p in sorted(parts.glob("*.stl"))]
+    records = {name: _play(parts, i, estimator) for i, name in enumerate(names)}
+    intact, gone = records["intact"], records["no_solenoid"]
+    assert gone.condition_states["solenoid"] == "missing"
+    assert "missing:solenoid" in gone.condition_tags
+    assert intact.condition_states["solenoid"] == "present"
+    assert not any(t.startswith("missing:") for t in intact.condition_tags), intact.condition_tags
+
+
+def test_a_component_no_view_took_is_unseen(parts, estimator):
+    env = make_env(motors=str(parts), split="all")
+    u = env.unwrapped
+    env.reset(seed=0, options={"motor_index": 0})
+    from agents.env.actions import View
+
+    # one low view from the drive end's side: the commutator end and the far side are behind it
+    view = View(phi_deg=45.0, theta_deg=67.5, r_m=0.5, turntable_deg=0.0)
+    env.step(u.action_for(view))
+    assert u.scans == 1
+    truth = true_seen_fractions(u, parts / "intact.labels.npy")
+    hidden = [c for c, share in truth.items() if share == 0.0 and c != "attachment"]
+    assert hidden, f"the test view saw every component: {truth}"
+    report = estimator.report(u.cloud(), u.T_object_scans)
+    states = report.states()
+    for component in hidden:
+        assert states[component] == "unseen", (component, report.as_dict()["components"])
+    said = {t.split(":")[1] for t in report.tags if ":" in t}
+    assert not said & set(hidden)
+    env.close()
