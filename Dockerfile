@@ -38,10 +38,12 @@ COPY vppservice /src/vppservice
 # assets/ ships as package data (motorvpp_assets): cell YAML, URDF and meshes, scanners, policies
 COPY assets /src/assets
 RUN /opt/vpp/bin/pip install --no-deps /src
-# The default planner's shape prior is generated, not stored in git: built here once (~1-2 min),
-# checked against assets/policies/shape_prior.fingerprint.json, and read from this cache.
+# The default planner's shape prior and the condition report's intact references are generated,
+# not stored in git: built here once (~1-2 min), the prior checked against
+# assets/policies/shape_prior.fingerprint.json, both read from this cache.
 RUN MOTORVPP_CACHE=/opt/vpp/cache /opt/vpp/bin/python -c \
-    "from agents.planning.shape_prior.default import default_prior_path; default_prior_path()" \
+    "from agents.planning.shape_prior.default import default_prior_path; default_prior_path(); \
+from agents.inspection.references import ReferenceAtlas; ReferenceAtlas.ensure_cached()" \
     && rm -rf /opt/vpp/cache/returns-suite
 
 FROM ${BASE_IMAGE}

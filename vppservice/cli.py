@@ -121,11 +121,12 @@ def _settings(args: argparse.Namespace, parser: argparse.ArgumentParser) -> Serv
     return settings
 
 
-def prepare_default_prior(policy_dir: Path) -> None:
-    """Build the default shape prior into the cache before any worker starts (once, 1-2 min on
-    a fresh machine): a worker that built it in its start-up would hold up the supervisor's
-    health checks and every client waiting for /health. A failed build is left to the workers,
-    which then report it (``/health`` 503) instead of the service not starting."""
+def prepare_caches(policy_dir: Path) -> None:
+    """Build the default shape prior and the condition report's references into the cache
+    before any worker starts (once, 1-2 min on a fresh machine): a worker that built them in its
+    start-up or first request would hold up the supervisor's health checks and every client
+    waiting. A failed build is left to the workers, which then report it (``/health`` 503)
+    instead of the service not starting."""
     from agents.planning.registry import DEFAULT_POLICY, planner_files
     from agents.planning.shape_prior.default import FINGERPRINT, default_prior_path
     from agents.policies.errors import PolicyError
@@ -136,6 +137,13 @@ def prepare_default_prior(policy_dir: Path) -> None:
             default_prior_path()
         except (PolicyError, OSError) as exc:
             print(f"vppservice: the default prior could not be built: {exc}", file=sys.stderr)
+    # the condition report's intact references (~14 s at first use), likewise
+    from agents.inspection.references import ReferenceAtlas
+
+    try:
+        ReferenceAtlas.ensure_cached()
+    except OSError as exc:
+        print(f"vppservice: the condition references could not be built: {exc}", file=sys.stderr)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -152,7 +160,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     # already share, and their idle threads spin. The Docker image sets OMP_NUM_THREADS=1 alike.
     for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(name, str(settings.torch_threads))
-    prepare_default_prior(settings.policy_dir)
+    prepare_caches(settings.policy_dir)
     uvicorn.run(
         "vppservice.app:create_app",
         factory=True,

@@ -44,7 +44,7 @@ from agents.report.run import camera_path
 from agents.scanner import CameraModel, acquire, fixed_size
 from agents.scanner.render import render_coverage
 from vppservice.auth import environment_token
-from vppservice.cli import prepare_default_prior
+from vppservice.cli import prepare_caches
 from vppservice.client import ServiceCallError, VppClient
 from vppservice.schemas import NextViewResponse
 from vppservice.server import ServiceProcess, ServiceStartError
@@ -401,7 +401,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     service_args = ["--policy", args.policy] if args.policy else []
     try:
         motors = demo_motors(args)
-        prepare_default_prior(asset_path("policies"))  # before the service: it then starts fast
+        prepare_caches(asset_path("policies"))  # before the service: it then starts fast
         print("starting the service ...")
         with ServiceProcess(service_args, log_path=args.out / "service.log") as service:
             print(f"service ready at {service.url}")

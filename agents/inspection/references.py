@@ -167,11 +167,25 @@ class ReferenceAtlas:
         refs = [_build_reference(f, s, config.n_samples) for f in config.families for s in seeds]
         return cls(config, refs)
 
+    @staticmethod
+    def cache_path(config: AtlasConfig | None = None, directory: Path | None = None) -> Path:
+        """Where the atlas of ``config`` is kept (the user cache by default)."""
+        config = config or AtlasConfig()
+        return (directory or cache_dir("inspection")) / f"atlas-{config.key}.npz"
+
+    @classmethod
+    def ensure_cached(cls, config: AtlasConfig | None = None) -> Path:
+        """Build the atlas into the cache unless it is there (a service's start, an image)."""
+        path = cls.cache_path(config)
+        if not path.is_file():
+            cls.default(config)
+        return path
+
     @classmethod
     def default(cls, config: AtlasConfig | None = None, directory: Path | None = None):
         """The atlas of ``config``, read from the user cache or built there at first use."""
         config = config or AtlasConfig()
-        path = (directory or cache_dir("inspection")) / f"atlas-{config.key}.npz"
+        path = cls.cache_path(config, directory)
         if path.is_file():
             try:
                 return cls.load(path, config)
