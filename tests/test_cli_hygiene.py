@@ -15,6 +15,7 @@ import trimesh
 from agents.cell.cli import main as vpp_cell
 from agents.common.cli_checks import package_version
 from agents.evaluation.cli import main as vpp_eval
+from agents.evaluation.condition_fit import main as vpp_fit_condition
 from agents.evaluation.estimate_calibration import main as vpp_calibrate_estimate
 from agents.learning.distill import main as vpp_distill
 from agents.learning.sweep import main as vpp_sweep
@@ -30,6 +31,7 @@ COMMANDS = {
     "vpp-scan": vpp_scan,
     "vpp-eval": vpp_eval,
     "vpp-calibrate-estimate": vpp_calibrate_estimate,
+    "vpp-fit-condition": vpp_fit_condition,
     "vpp-train": vpp_train,
     "vpp-sweep": vpp_sweep,
     "vpp-train-yaw": vpp_train_yaw,
@@ -107,6 +109,7 @@ def test_an_unwritable_eval_output_is_refused_before_any_episode(blocked, capsys
         ("vpp-train", ["--steps", "10", "--out", "BLOCKED"]),
         ("vpp", ["demo", "--out", "BLOCKED"]),
         ("vpp-build-prior", ["--out", "BLOCKED/prior.npz"]),
+        ("vpp-fit-condition", ["fit", "--episodes", "OUT", "--out", "BLOCKED/model.json"]),
     ],
 )
 def test_unwritable_outputs_are_refused_with_one_line(command, argv, blocked, mm_mesh, capsys):
@@ -138,6 +141,7 @@ def npy(tmp_path):
         ("vpp-scan", ["render", "MESH", "out.jpg"], "must end in .png"),
         ("vpp-cell", ["render", "out.jpg"], "must end in .png"),
         ("vpp-build-prior", ["--out", "prior.zip"], "must end in .npz"),
+        ("vpp-fit-condition", ["score", "--episodes", "OUT", "--out", "s.txt"], "must end in .json"),
     ],
 )
 def test_wrong_file_types_are_refused(
@@ -167,6 +171,9 @@ def test_one_extension_rule_upper_case_suffixes_are_accepted(mm_mesh, tmp_path):
         ("vpp-train", ["--out", "OUT", "--survey", "120", "60", "0"], "--survey"),
         ("vpp-train-yaw", ["--motors", "OUT", "--out", "OUT", "--epochs", "0"], "--epochs"),
         ("vpp-train-yaw", ["--motors", "OUT", "--out", "OUT", "--units", "furlong"], "--units"),
+        ("vpp-fit-condition", ["collect", "--conditions", "wet", "--out", "OUT"], "--conditions"),
+        ("vpp-fit-condition", ["fit", "--episodes", "OUT", "--out", "m.json"], "--episodes"),
+        ("vpp-eval", ["--agent", "random", "--condition-report", "--ray"], "--condition-report"),
     ],
 )
 def test_bad_values_are_refused_naming_the_flag(command, argv, message, tmp_path, capsys):
