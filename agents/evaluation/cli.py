@@ -94,7 +94,7 @@ def _parser() -> argparse.ArgumentParser:
                    "on the true part either way)")  # fmt: skip
     p.add_argument("--condition-report", action="store_true",
                    help="a condition report at each episode's end: its tags and component states "
-                   "in eval.json, precision and recall per tag in the summary and condition.md "
+                   "in eval.json, precision and recall per tag in the summary and eval.md "
                    "(agents.inspection.condition; no --ray)")  # fmt: skip
     p.add_argument("--out", type=Path, default=Path("runs/eval"), help="output folder")
     p.add_argument(
@@ -213,7 +213,7 @@ def _main_suite(
         env_kwargs = {"goal_basis": args.goal_basis, "artefacts": args.artefacts}
         result = run_suite(agents, conditions, args.episodes, args.seed, args.time_limit,
                            args.fixed_train, env_kwargs=env_kwargs, jobs=args.jobs,
-                           stops=stops)  # fmt: skip
+                           stops=stops, condition_report=args.condition_report)  # fmt: skip
     except SuiteError as exc:
         parser.error(str(exc))
     command = "vpp-eval " + command_args(argv)

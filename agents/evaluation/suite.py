@@ -27,6 +27,7 @@ from agents.env.conditions import (
     Condition,
     condition_motors,
 )
+from agents.evaluation.condition_metrics import condition_metrics, condition_table
 from agents.evaluation.cycle_time import CycleTimeModel
 from agents.evaluation.decision_spread import plot_decision_spread, spread_markdown, spread_table
 from agents.evaluation.episode import EpisodeRecord, run_episode, stop_metrics
@@ -88,6 +89,7 @@ class _Job:
     root: Path | None
     env_kwargs: dict[str, Any]
     stops: tuple[str, ...] = ()
+    condition_report: bool = False
 
 
 def _make_planner(name: str, job: _Job) -> Planner:
@@ -108,6 +110,11 @@ def _run_condition(job: _Job) -> list[EpisodeRecord]:
     base = {**job.env_kwargs, "motors": str(motors), "split": "heldout",
             "placement": condition.placement, "plan_paths": True}  # fmt: skip
     envs: dict[tuple, Any] = {}  # planners with the same action type share one environment
+    condition = None
+    if job.condition_report:  # made in this process: a worker of the pool has its own
+        from agents.inspection import ConditionEstimator
+
+        condition = ConditionEstimator.default()
     records = []
     runs = [(name, stop) for name in job.agents for stop in (job.stops or (None,))]
     for name, stop in runs:
@@ -120,7 +127,7 @@ def _run_condition(job: _Job) -> list[EpisodeRecord]:
         env = envs.get(key) or envs.setdefault(key, make_env(**kwargs))
         n = len(env.unwrapped.motors)
         for i in tqdm(range(job.parts), desc=f"{job.condition} {planner.name}", unit="part"):
-            records.append(run_episode(env, planner, job.seed + i, i % n))
+            records.append(run_episode(env, planner, job.seed + i, i % n, condition))
     for env in envs.values():
         env.close()
     return records
@@ -137,6 +144,7 @@ def run_suite(
     env_kwargs: dict[str, Any] | None = None,
     jobs: int = 1,
     stops: Sequence[str] = (),
+    condition_report: bool = False,
 ) -> SuiteResult:
     """Run ``agents`` on ``parts`` held-out parts of each condition (every move planned).
 
@@ -156,6 +164,7 @@ def run_suite(
         jobs: conditions run at once, each in its own process.
         stops: how episodes end (``agents.evaluation.stopping.STOPS``), each agent once per
             stop; none: the oracle, with no estimate recorded.
+        condition_report: a condition report at each episode's end (``run_episode``).
     """
     unknown = [c for c in conditions if c not in CONDITIONS]
     if unknown:
@@ -177,7 +186,8 @@ def run_suite(
     if bad_stops:
         raise SuiteError(f"stop(s) {bad_stops}: use {list(STOPS)}")
     todo = [_Job(name, tuple(agents), result.fixed_plan, parts, seed, time_limit_s, root,
-                 dict(env_kwargs or {}), tuple(stops)) for name in conditions]  # fmt: skip
+                 dict(env_kwargs or {}), tuple(stops), condition_report)
+            for name in conditions]  # fmt: skip
     if jobs == 1 or len(todo) == 1:
         outcomes = [_run_condition(job) for job in todo]
     else:
@@ -214,6 +224,11 @@ def suite_rows(result: SuiteResult, cycle: CycleTimeModel) -> list[dict[str, Any
             "path_rad": mean_std([r.path_length_rad for r in rs], 1),
             "cycle_s": mean_std(cycles, 1),
             **(stop_metrics(rs) if any(r.estimates for r in rs) else {}),
+            **(
+                {"condition_report": condition_metrics(rs)}
+                if any(r.condition_tags is not None for r in rs)
+                else {}
+            ),
             "notes": _notes(rs),
         }
 
@@ -239,7 +254,24 @@ def write_suite(result: SuiteResult, out: Path, command: str, cycle: CycleTimeMo
     condition, decision_spread.png and its table: do the views follow the part?); returns the
     Markdown tables."""
     rows = suite_rows(result, cycle)
-    table = markdown_table(rows) if rows else "(no condition ran)\n"
+    plain = [{k: v for k, v in r.items() if k != "condition_report"} for r in rows]
+    table = markdown_table(plain) if rows else "(no condition ran)\n"
+    if any("condition_report" in r for r in rows):
+        table += (
+            "\n"
+            + condition_table(
+                [
+                    {
+                        **r,
+                        "agent": f"{r['agent']} ({r['condition']})",
+                        "condition": r["condition_report"],
+                    }
+                    for r in rows
+                    if "condition_report" in r
+                ]
+            )
+            + "\n"
+        )
     report = {
         "command": command,
         "cycle_time_model": asdict(cycle),
