@@ -1,7 +1,8 @@
 """``vpp_planner``: the next-view planner as a ROS 2 node, over the service's decision path.
 
 Subscribes ``points`` (``sensor_msgs/PointCloud2``, each message one scan of the part) and
-``joint_states``; offers ``~/new_part`` and ``~/plan_next_view`` (``std_srvs/Trigger``);
+``joint_states``; offers ``~/new_part``, ``~/plan_next_view`` and ``~/condition`` (the part's
+condition report from the scans so far, as JSON) (``std_srvs/Trigger``);
 publishes ``~/trajectory``, ``~/view_pose``, ``~/turntable_target``, ``~/markers`` and
 ``~/scan_report`` with transient-local QoS (a late subscriber gets the last one). A scan enters
 the session on arrival, placed with the joints at its stamp; ``~/scan_report`` says whether it
@@ -94,6 +95,7 @@ class PlannerNode(Node):
         self.scan_report_pub = self.create_publisher(String, "~/scan_report", LATCHED)
         self.create_service(Trigger, "~/new_part", self._on_new_part)
         self.create_service(Trigger, "~/plan_next_view", self._on_plan)
+        self.create_service(Trigger, "~/condition", self._on_condition)
 
     def _check_planner(self) -> None:
         """A named planner must exist and output the named action type (as ``POST /sessions``
@@ -192,6 +194,13 @@ class PlannerNode(Node):
 
     def _on_plan(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         answer, reason = self._guarded("plan_next_view", self._plan)
+        response.success, response.message = answer is not None, answer or reason
+        return response
+
+    def _on_condition(
+        self, request: Trigger.Request, response: Trigger.Response
+    ) -> Trigger.Response:
+        answer, reason = self._guarded("condition", lambda: json.dumps(self.session.condition()))
         response.success, response.message = answer is not None, answer or reason
         return response
 

@@ -19,6 +19,7 @@ import numpy as np
 
 from agents.inspection import CoverageEstimate, StopDecision
 from agents.planning import Decision
+from vppros.errors import VppRosError
 from vppros.joints import JointReading
 from vppservice.cloud_input import CloudReport, PartRegion, normalise_cloud
 from vppservice.runtime import Runtime
@@ -93,6 +94,23 @@ class InspectionSession:
         self.T_base_cameras.append(T_base_object @ runtime.frame_transform("camera", q, table_deg))
         self.refusal = ""
         return cloud.report
+
+    def condition(self) -> dict:
+        """The condition report of the scans so far (``Runtime.condition``), as JSON data.
+
+        Raises:
+            VppRosError: no scan yet, or too little of the part in the cloud.
+        """
+        record = self.record
+        if record.scans_done < 1:
+            raise VppRosError("no scan yet: a condition report needs at least one")
+        poses = [(np.asarray(h["joints"]), h["turntable_deg"]) for h in record.history]
+        try:
+            report = self.runtime.condition(record.voxels.centroids(), poses)
+        except ValueError as exc:
+            raise VppRosError(str(exc)) from None
+        return {"session_id": record.session_id, "scans_done": record.scans_done,
+                **report.as_dict()}  # fmt: skip
 
     def decide(self, current: JointReading) -> SessionAnswer:
         """The next view from the cumulative cloud and the current joints (``Runtime.decide``),

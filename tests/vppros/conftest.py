@@ -105,6 +105,10 @@ class CellHarness:
         response = self.program.call(self.program.plan_client)
         return response.success, response.message
 
+    def condition(self) -> tuple[bool, str]:
+        response = self.program.call(self.program.condition_client)
+        return response.success, response.message
+
     def new_part(self) -> dict:
         return json.loads(self.program.call(self.program.new_part_client).message)
 

@@ -11,6 +11,7 @@ import pytest
 from fastapi.testclient import TestClient
 
 from agents.cell.model import ARM_JOINTS
+from motorgen.spec import COMPONENTS
 from vppros.cloud import cloud_message
 from vppros.messages import trajectory_positions
 from vppservice.app import create_app
@@ -171,6 +172,21 @@ def test_joints_outside_their_limits_fail_as_post_next_view_refuses_them(make_ce
     cell.publish_joints(q, 0.0)
     success, message = cell.plan()
     assert not success and "elbow_joint = 4.0 must be in" in message
+
+
+def test_the_condition_service_answers_the_report_of_the_scans_so_far(cell):
+    success, message = cell.condition()
+    assert success, message
+    report = json.loads(message)
+    assert report["scans_done"] == 1
+    assert [c["component"] for c in report["components"]] == list(COMPONENTS)
+    assert {c["state"] for c in report["components"]} <= {"present", "missing", "damaged",
+                                                          "unseen"}  # fmt: skip
+
+
+def test_a_condition_report_before_any_scan_is_refused(make_cell):
+    success, message = make_cell(policy="heuristic").condition()
+    assert not success and "no scan yet" in message
 
 
 def test_a_new_part_starts_from_an_empty_cloud(make_cell, station, frame):

@@ -87,6 +87,7 @@ class CellProgram(Node):
         self.timeout_s = timeout_s
         self.new_part_client = self.create_client(Trigger, f"{planner}/new_part")
         self.plan_client = self.create_client(Trigger, f"{planner}/plan_next_view")
+        self.condition_client = self.create_client(Trigger, f"{planner}/condition")
         self.capture_client = self.create_client(Trigger, f"{camera.rpartition('/')[0]}/capture")
         self.scan_reports, self.results, self.trajectories = Inbox(), Inbox(), Inbox()
         self.create_subscription(
