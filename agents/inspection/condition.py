@@ -49,7 +49,7 @@ __all__ = [
 
 STATES = ("present", "missing", "damaged", "unseen")
 # the evidence's features change with this number: a model is fitted on one version's features
-EVIDENCE_VERSION = 3
+EVIDENCE_VERSION = 4
 # which tags make a component missing or damaged
 _MISSING = {c: f"missing:{c}" for c in ("solenoid", "pinion", "terminals", "through_bolts", "ear")}
 _DAMAGED = {"flange": ("broken:flange",), "ear": ("broken:ear",), "nose": ("broken:nose",),
@@ -165,6 +165,9 @@ def evidence_features(
                        f"{name}.distal_near": max(e.distal_near for e in found),
                        f"{name}.distal_sunk_mm": min(e.distal_sunk_mm for e in found),
                        f"{name}.shift_mm": best.shift_mm})  # fmt: skip
+    for name in ("flange", "nose"):  # a gap every aligned reference's surface shows
+        found = [e for _, ev, _ in per_reference for e in ev if e.component == name]
+        values[f"{name}.sector_gap"] = min((e.sector_gap for e in found), default=0.0)
     for name in ("housing", "solenoid"):  # a pit every aligned reference's surface shows
         found = [e for _, ev, _ in per_reference for e in ev if e.component == name]
         deepest = min(found, key=lambda e: e.pit_mm, default=None)

@@ -17,6 +17,10 @@ a few millimetres further back than the reference), and then, per component:
   3 mm from any other component's), where a neighbour cannot stand in for it;
 - ``pit_mm`` / ``pit_points``: on the yoke and the solenoid can, the deepest cluster of scanned
   points inside a cylinder fitted to the cloud there (``agents.inspection.surface``): a dent;
+- ``sector_gap``: on the flange and the nose, how much more of the looked-at surface is empty
+  in the emptiest 30-degree sector about the motor's axis than in the median one (a segment
+  broken off, a chip out of the lip, leave one sector empty; a reference a little off leaves
+  all alike);
 - ``shift_mm``: how far the component had to be nudged (the terminals start from the solenoid's
   nudge: they sit on its cap).
 
@@ -81,6 +85,7 @@ class ComponentEvidence(NamedTuple):
     centre_object_m: tuple[float, float, float]
     pit_mm: float = 0.0
     pit_points: int = 0
+    sector_gap: float = 0.0
 
 
 class Unexplained(NamedTuple):
@@ -184,6 +189,7 @@ def component_evidence(
         shifts[name] = shift
         placed[idx] = points[idx] + shift
         d, j = tree.query(placed[at]) if len(at) else (np.empty(0), np.empty(0, dtype=int))
+        gap = _sector_gap(reference, at, d > config.near_m) if name in _SECTORED else 0.0
         close = d <= config.far_m
         offsets = np.einsum("ij,ij->i", cloud[j[close]] - placed[at[close]], normals[at[close]])
         distal = reference.other_distance[at] >= config.distal_m
@@ -201,11 +207,29 @@ def component_evidence(
                 distal_near=float((d[distal] <= config.near_m).mean()) if len(d) else 0.0,
                 distal_sunk_mm=float(1e3 * np.median(sunk_distal)) if len(sunk_distal) else 0.0,
                 shift_mm=float(1e3 * np.linalg.norm(shift)),
+                sector_gap=gap,
                 centre_object_m=tuple(float(v) for v in placed[idx].mean(0)),
             )
         )
     out = _with_pits(out, reference, alignment, cloud, placed, config)
     return out, _unexplained(cloud, placed, reference.labels, config)
+
+
+# the components whose damage takes a sector about the axis away (a broken segment, a chip)
+_SECTORED = ("flange", "nose")
+_SECTORS, _MIN_SECTOR_SAMPLES = 12, 8
+
+
+def _sector_gap(reference: Reference, at: np.ndarray, empty: np.ndarray) -> float:
+    """The emptiest sector's share of empty looked-at samples less the median sector's (angles
+    about the motor's axis in the reference's frame: y = 0, z at the yoke's middle)."""
+    housing = reference.points[reference.component("housing")]
+    zc = 0.5 * (housing[:, 2].min() + housing[:, 2].max()) if len(housing) else 0.0
+    p = reference.points[at]
+    sector = ((np.arctan2(p[:, 2] - zc, p[:, 1]) + np.pi) / (2 * np.pi) * _SECTORS).astype(int)
+    shares = [empty[sector == k].mean() for k in range(_SECTORS)
+              if (sector == k).sum() >= _MIN_SECTOR_SAMPLES]  # fmt: skip
+    return float(max(shares) - np.median(shares)) if len(shares) >= 3 else 0.0
 
 
 # the round surfaces a dent or a gouge is looked for on, and how far inside their main
