@@ -37,6 +37,8 @@ class AlignConfig:
             from ``yaw_starts`` turns about the table's axis of each start: a part standing on
             its end cap is nearly round about it, and the prior's yaw of it may be half a turn
             off (what the solenoid, the ear and the flange's holes tell apart).
+        roll_steps: each refined alignment is tried at this many rolls about the motor's axis
+            and kept at the one with the lowest capped distance (``_best_roll``).
     """
 
     keep: float = 0.8
@@ -49,6 +51,7 @@ class AlignConfig:
     iterations: int = 25
     yaw_starts: int = 8
     yaw_references: int = 4
+    roll_steps: int = 24
 
 
 class Alignment(NamedTuple):
@@ -89,6 +92,8 @@ def umeyama(src: np.ndarray, dst: np.ndarray) -> tuple[float, np.ndarray, np.nda
 
 # a pair farther apart than this is no correspondence (and k-d queries stop looking there)
 _REACH_M = 0.03
+# the capped distance that ranks rolls and alignments
+_CAP_M = 0.01
 
 
 def _icp(ref: Reference, cloud: np.ndarray, s: float, R: np.ndarray, t: np.ndarray,
@@ -172,6 +177,35 @@ def align(
     second.sort(key=lambda x: x[0])
     out = []
     for _, k, s, R, t in second[: config.refine]:
-        s, R, t, res = _icp(atlas.references[k], fit, s, R, t, config.iterations, config.keep)
-        out.append(Alignment(k, s, R, t, res))
-    return sorted(out, key=lambda a: a.residual_m)
+        ref = atlas.references[k]
+        s, R, t, res = _icp(ref, fit, s, R, t, config.iterations, config.keep)
+        s, R, t = _best_roll(ref, fit, s, R, t, config.roll_steps)
+        s, R, t, res = _icp(ref, fit, s, R, t, config.iterations, config.keep)
+        out.append((_capped(ref, fit, s, R, t), Alignment(k, s, R, t, res)))
+    return [a for _, a in sorted(out, key=lambda x: x[0])]
+
+
+def _capped(ref: Reference, cloud: np.ndarray, s: float, R: np.ndarray, t: np.ndarray) -> float:
+    """Mean distance of every cloud point to the reference, each capped at ``_CAP_M``: unlike
+    the trimmed residual it counts the solenoid, the ear and the flange's holes, the few points
+    that tell a part's roll about its axis (an attachment costs at most the cap)."""
+    d, _ = ref.tree.query(s * cloud @ R.T + t, distance_upper_bound=_CAP_M)
+    return float(np.minimum(d, _CAP_M).mean()) / s
+
+
+def _best_roll(ref: Reference, cloud: np.ndarray, s: float, R: np.ndarray, t: np.ndarray,
+               steps: int) -> tuple[float, np.ndarray, np.ndarray]:  # fmt: skip
+    """The alignment turned about the reference's motor axis (x through the yoke's middle) by
+    the multiple of 360 / ``steps`` degrees with the lowest capped distance: the yoke is round,
+    so a trimmed fit can settle at any roll once the solenoid is trimmed away as outliers."""
+    housing = ref.points[ref.component("housing")]
+    centre = np.array([0.0, 0.0, 0.5 * (housing[:, 2].min() + housing[:, 2].max())])
+    best = (_capped(ref, cloud, s, R, t), R, t)
+    for k in range(1, steps):
+        a = 2 * np.pi * k / steps
+        Rx = np.array([[1.0, 0.0, 0.0], [0.0, np.cos(a), -np.sin(a)], [0.0, np.sin(a), np.cos(a)]])
+        R2, t2 = Rx @ R, Rx @ (t - centre) + centre
+        score = _capped(ref, cloud, s, R2, t2)
+        if score < best[0]:
+            best = (score, R2, t2)
+    return s, best[1], best[2]

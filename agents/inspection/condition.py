@@ -49,7 +49,7 @@ __all__ = [
 
 STATES = ("present", "missing", "damaged", "unseen")
 # the evidence's features change with this number: a model is fitted on one version's features
-EVIDENCE_VERSION = 4
+EVIDENCE_VERSION = 5
 # which tags make a component missing or damaged
 _MISSING = {c: f"missing:{c}" for c in ("solenoid", "pinion", "terminals", "through_bolts", "ear")}
 _DAMAGED = {"flange": ("broken:flange",), "ear": ("broken:ear",), "nose": ("broken:nose",),
