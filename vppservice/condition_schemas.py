@@ -46,7 +46,8 @@ class ConditionOut(BaseModel):
             "components": [{"component": "solenoid", "state": "missing", "confidence": 0.99,
                             "looked": 0.97, "centre_object_m": [0.01, 0.0, 0.09]}],
             "deviations": [], "reference": {"name": "classic/356264108", "scale": 1.0,
-                                            "fit_mm": 1.5}, "report_ms": 900.0}]}
+                                            "fit_mm": 1.5, "reliable": True},
+            "report_ms": 900.0}]}
     )  # fmt: skip
 
     session_id: str
@@ -56,7 +57,8 @@ class ConditionOut(BaseModel):
     probabilities: dict[str, float] = Field(description="every tag's probability")
     components: list[ComponentStateOut]
     deviations: list[DeviationOut]
-    reference: dict[str, str | float] = Field(
-        description="the intact reference compared with: name, scale, fit [mm]"
+    reference: dict[str, bool | str | float] = Field(
+        description="the intact reference compared with: name, scale, fit [mm], and whether "
+        "the fit is reliable (if not, nothing is said and every component is unseen)"
     )
     report_ms: float

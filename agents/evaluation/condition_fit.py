@@ -93,14 +93,24 @@ def episode_features(folder: Path, estimator: Any | None = None) -> Iterator[dic
 def fit(rows: Sequence[dict[str, Any]], precision: float | None = None) -> ConditionModel:
     """The condition model of training rows (every tag with >= 3 positive episodes), each tag's
     threshold at ``precision`` or its kind's target (``condition_model.PRECISION_TARGETS``)."""
+    gate = ConditionModel({})
+    reliable = [r for r in rows if gate.reliable(r["values"])]
     tags = {}
     for tag, features in TAG_FEATURES.items():
-        labels = [tag in r["meta"]["tags"] for r in rows]
+        # what a report could say it from: a reliable fit that looked at the tag's component
+        component = gate.component_of(tag)
+        mine = [
+            r
+            for r in reliable
+            if component is None or r["values"][f"{component}.looked"] >= gate.min_looked
+        ]
+        labels = [tag in r["meta"]["tags"] for r in mine]
         if sum(labels) < 3:
             continue
         target = precision if precision is not None else precision_target(tag)
-        tags[tag], _ = fit_tag([r["values"] for r in rows], labels, features, target)
-    return ConditionModel(tags, record={"episodes": len(rows), "precision_target": precision})
+        tags[tag], _ = fit_tag([r["values"] for r in mine], labels, features, target)
+    return ConditionModel(tags, record={"episodes": len(rows), "reliable": len(reliable),
+                                        "precision_target": precision})  # fmt: skip
 
 
 def score(rows: Sequence[dict[str, Any]], model: ConditionModel) -> dict[str, Any]:

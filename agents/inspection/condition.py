@@ -285,7 +285,8 @@ class ConditionEstimator:
         a = per_reference[0][0]
         reference = {"name": self.atlas.references[a.reference].name,
                      "scale": round(1.0 / a.scale, 4),
-                     "fit_mm": round(1e3 * a.residual_m, 2)}  # fmt: skip
+                     "fit_mm": round(1e3 * a.residual_m, 2),
+                     "reliable": self.model.reliable(values)}  # fmt: skip
         return ConditionReport(tags, probabilities, components, deviations, reference, scans)
 
 
@@ -294,13 +295,18 @@ def decide_states(
 ) -> tuple[list[str], dict[str, tuple[str, float]], dict[str, float]]:
     """The tags said, each component's (state, confidence) and every tag's probability, from
     the evidence features: a component looked at too little is ``unseen`` and none of its tags
-    is said; otherwise ``missing`` over ``damaged`` over ``present``."""
+    is said; otherwise ``missing`` over ``damaged`` over ``present``. From an unreliable fit
+    (``ConditionModel.reliable``) nothing is said and every component is ``unseen``."""
     probabilities = {t: m.probability(values) for t, m in model.tags.items()}
     tags: list[str] = []
     states: dict[str, tuple[str, float]] = {}
+    reliable = model.reliable(values)
     for name in COMPONENTS:
         looked = values[f"{name}.looked"]
         mine = [t for t in (_MISSING.get(name), *_DAMAGED.get(name, ())) if t in model.tags]
+        if not reliable:  # no reference fits the part well enough to read its components
+            states[name] = ("unseen", 0.0)
+            continue
         if looked < model.min_looked:
             states[name] = ("unseen", 1.0 - looked)
             continue
@@ -312,7 +318,7 @@ def decide_states(
             state, confidence = "damaged", max(probabilities[t] for t in said)
         tags.extend(said)
         states[name] = (state, confidence)
-    tags.extend(t for t in _ATTACHMENT_ZONE if t in model.tags
+    tags.extend(t for t in _ATTACHMENT_ZONE if t in model.tags and reliable
                 and probabilities[t] >= model.tags[t].threshold)  # fmt: skip
     order = {t: i for i, t in enumerate(model.tags)}
     return sorted(set(tags), key=order.__getitem__), states, probabilities
