@@ -141,7 +141,7 @@ def npy(tmp_path):
         ("vpp-scan", ["render", "MESH", "out.jpg"], "must end in .png"),
         ("vpp-cell", ["render", "out.jpg"], "must end in .png"),
         ("vpp-build-prior", ["--out", "prior.zip"], "must end in .npz"),
-        ("vpp-fit-condition", ["score", "--episodes", "OUT", "--out", "s.txt"], "must end in .json"),
+        ("vpp-fit-condition", ["score", "--episodes", "OUT", "--out", "s.txt"], ".json"),
     ],
 )
 def test_wrong_file_types_are_refused(

@@ -53,3 +53,39 @@ def test_the_stop_table_quotes_the_suite_summaries(row):
 def test_the_table_has_every_condition_and_the_total():
     names = [r[0] for r in _stop_table()]
     assert len(names) == 10 and names[-1].startswith("all")
+
+
+def _condition_rows() -> list[list[str]]:
+    text = RESULTS.read_text()
+    start = text.index("| tag | parts (clean \\| artefacts) | precision % | recall % |")
+    rows = []
+    for line in text[start:].splitlines()[2:]:
+        if not line.startswith("|"):
+            break
+        rows.append([c.strip().strip("*`") for c in re.split(r"(?<!\\)\|", line)[1:-1]])
+    return rows
+
+
+def _scores(name: str) -> dict:
+    data = json.loads((REPO / "docs" / "data" / f"{name}.json").read_text())
+    assert data["command"] in RESULTS.read_text(), f"{name}: its command is not in results.md"
+    return data["all"]
+
+
+def _percent(value) -> str:
+    return "-" if value is None else f"{100 * value:.0f}"
+
+
+@pytest.mark.parametrize("row", _condition_rows(), ids=lambda r: r[0])
+def test_the_condition_table_quotes_the_scores(row):
+    clean, art = _scores("condition-clean"), _scores("condition-art")
+    tag = row[0]
+    assert row[1] == f"{clean[tag]['parts']} \\| {art[tag]['parts']}"
+    assert row[2] == f"{_percent(clean[tag]['precision'])} \\| {_percent(art[tag]['precision'])}"
+    assert row[3] == f"{_percent(clean[tag]['recall'])} \\| {_percent(art[tag]['recall'])}"
+
+
+def test_the_condition_table_has_every_tag():
+    from agents.evaluation.condition_metrics import TAGS
+
+    assert [r[0] for r in _condition_rows()] == list(TAGS)

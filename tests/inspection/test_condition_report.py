@@ -14,6 +14,7 @@ from agents.evaluation.planners import make_planner, stop_env_kwargs
 from agents.inspection import ConditionEstimator
 from motorgen.conditions import Missing
 
+
 @pytest.fixture(scope="module")
 def parts(tmp_path_factory):
     """One held-out motor, intact and without its solenoid (and so its terminals), as a folder of
@@ -21,9 +22,8 @@ def parts(tmp_path_factory):
     seed = next(s for s in (motorgen.motor_seed(9090, i) for i in range(50)) if s % 5 == 0)
     params = motorgen.sample(seed)
     out = tmp_path_factory.mktemp("parts")
-    for name, variant in (("intact", motorgen.INTACT),
-                          ("no_solenoid", motorgen.Variant(defects=(Missing("solenoid"),
-                                                                    Missing("terminals"))))):  # fmt: skip
+    gone = motorgen.Variant(defects=(Missing("solenoid"), Missing("terminals")))
+    for name, variant in (("intact", motorgen.INTACT), ("no_solenoid", gone)):
         motor = motorgen.build_motor(params, variant)
         motor.mesh.export(out / f"{name}.stl")
         np.save(out / f"{name}.labels.npy", motor.labels)

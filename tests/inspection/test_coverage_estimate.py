@@ -101,9 +101,16 @@ def test_the_calibration_recovers_a_known_bias_and_meets_its_stop_target():
         spread = rng.uniform(0.5, 4.0, 10)
         raw = (truth + 6.0 + rng.normal(0.0, 1.0, 10) * spread) / 1.02
         for k in range(10):
-            for key, value in (("raw", raw[k]), ("spread", spread[k]), ("fit_mm", 3.0),
-                               ("truth", truth[k]), ("episode", e), ("group", e % 3),
-                               ("scan", k + 1), ("evidence", ("views", "cloud")[e % 2])):
+            for key, value in (
+                ("raw", raw[k]),
+                ("spread", spread[k]),
+                ("fit_mm", 3.0),
+                ("truth", truth[k]),
+                ("episode", e),
+                ("group", e % 3),
+                ("scan", k + 1),
+                ("evidence", ("views", "cloud")[e % 2]),
+            ):
                 rows[key].append(value)
     c = fit_calibration({k: np.asarray(v) for k, v in rows.items()}, premature_target=0.01)
     # the value undoes the bias: 1.02 x raw - 6 is the truth up to the noise

@@ -84,3 +84,33 @@ def test_vpp_report_on_bad_input_exits_2_with_one_line(tmp_path, capsys, make):
     assert exit_.value.code == 2
     assert "Traceback" not in err and str(source) in err.splitlines()[-1]
     assert not (tmp_path / "r.html").exists()
+
+
+def test_a_condition_report_reads_back_and_is_drawn_on_the_part(scanned_run, tmp_path):
+    run = load_run(scanned_run.run_file)
+    centre = [0.0, 0.0, 0.05]
+    report = {
+        "tags": ["missing:solenoid", "attachment:cable"],
+        "components": [
+            {"component": "solenoid", "state": "missing", "confidence": 0.97, "looked": 0.9,
+             "centre_object_m": centre},
+            {"component": "ear", "state": "unseen", "confidence": 1.0, "looked": 0.0,
+             "centre_object_m": centre},
+            {"component": "housing", "state": "present", "confidence": 0.9, "looked": 0.8,
+             "centre_object_m": centre},
+        ],
+        "deviations": [{"kind": "attachment", "tag": "attachment:cable", "size_mm": 40.0,
+                        "centre_object_m": centre, "points": 30, "at_component": "terminals"}],
+        "reference": {"name": "classic/1", "scale": 1.0, "fit_mm": 1.5, "reliable": True},
+    }  # fmt: skip
+    with_report = dataclasses.replace(run, condition_report=report)
+    path = save_run(with_report, tmp_path / "stand_in.run.json")
+    assert load_run(path).condition_report == report
+    (tmp_path / run.part_ply).write_bytes((scanned_run.run_file.parent / run.part_ply).read_bytes())
+    page = build_report([(with_report, path)], tmp_path / "r.html", "r").read_text()
+    assert "missing:solenoid, attachment:cable" in page
+    for state in ("missing", "unseen", "present"):
+        assert f'<td data-field="state">{state}</td>' in page
+    # one marker trace per finding kind, named so the legend tells them apart without colour
+    for name in ('"name":"missing"', '"name":"unseen"', '"name":"attachment"'):
+        assert name in page.replace(" ", "")

@@ -62,3 +62,7 @@ def test_the_demo_plays_the_controller_against_the_service_and_writes_its_pictur
     record = load_run(out / "motor_0000.run.json")
     assert [round(s.coverage_pct, 1) for s in record.scans] == coverage
     assert (out / "motor_0000.html").stat().st_size > 3_000_000
+    # what the scans said of the part's condition: printed, kept in the run, shown in the report
+    assert any(line.startswith("condition: ") for line in run.stdout.splitlines()), run.stdout
+    assert len(record.condition_report["components"]) == 9
+    assert "Condition from the scans" in (out / "motor_0000.html").read_text()
