@@ -36,6 +36,7 @@ __all__ = [
     "MotorEntry",
     "MotorSet",
     "MotorSetError",
+    "manifest_tags",
     "part_seed",
     "split_of",
 ]
@@ -164,6 +165,17 @@ class MotorSet:
                 f"turntable is {PART_SIZE_M[0]:g} .. {PART_SIZE_M[1]:g} m (wrong units?)"
             )
         return mesh
+
+
+def manifest_tags(directory: Path) -> dict[str, list[str]]:
+    """motor id -> its ``condition`` tags, from a motorgen directory's manifest (what a
+    condition report is scored against)."""
+    tags = {}
+    for line in (Path(directory) / "manifest.jsonl").read_text().splitlines():
+        if line.strip():
+            record = json.loads(line)
+            tags[record["id"]] = list(record.get("condition", []))
+    return tags
 
 
 @lru_cache(maxsize=32)

@@ -10,7 +10,6 @@ held-out ones (``vpp-eval --condition-report``).
 
 from __future__ import annotations
 
-import json
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -18,9 +17,10 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from agents.env.conditions import CONDITIONS, condition_motors
+from agents.env.motors import manifest_tags
 from motorgen.spec import LABELS
 
-__all__ = ["ConditionEpisode", "manifest_tags", "play_episodes", "true_seen_fractions"]
+__all__ = ["ConditionEpisode", "play_episodes", "true_seen_fractions"]
 
 
 class ConditionEpisode(NamedTuple):
@@ -45,16 +45,6 @@ class ConditionEpisode(NamedTuple):
     motor_id: str
     placement: dict[str, Any]
     coverage_pct: float
-
-
-def manifest_tags(directory: Path) -> dict[str, list[str]]:
-    """motor id -> its ``condition`` tags, from a motorgen directory's manifest."""
-    tags = {}
-    for line in (Path(directory) / "manifest.jsonl").read_text().splitlines():
-        if line.strip():
-            record = json.loads(line)
-            tags[record["id"]] = list(record.get("condition", []))
-    return tags
 
 
 def true_seen_fractions(env: Any, labels_path: Path) -> dict[str, float]:

@@ -135,7 +135,7 @@ def run_episode(
 
 
 def _report_condition(record: EpisodeRecord, env: Any, condition: Any) -> None:
-    from agents.evaluation.condition_samples import manifest_tags
+    from agents.env.motors import manifest_tags
 
     cloud = env.cloud()
     if len(cloud) >= 20:

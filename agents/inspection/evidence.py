@@ -37,12 +37,11 @@ from typing import NamedTuple
 
 import numpy as np
 import trimesh
-from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from agents.inspection.alignment import Alignment
 from agents.inspection.references import Reference
-from agents.inspection.surface import pits
+from agents.inspection.surface import clusters, pits
 from agents.scanner import CameraModel
 from agents.scanner.raycast import RayScene
 from agents.scanner.visibility import visible
@@ -272,11 +271,7 @@ def _unexplained(
     if not len(far):
         return []
     pts = cloud[far]
-    pairs = cKDTree(pts).query_pairs(config.cluster_m, output_type="ndarray")
-    from scipy.sparse import coo_matrix
-
-    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(pts),) * 2)
-    n, which = connected_components(graph, directed=False)
+    n, which = clusters(pts, config.cluster_m)
     clusters = []
     for k in range(n):
         members = np.flatnonzero(which == k)

@@ -17,7 +17,16 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-__all__ = ["Pit", "fit_cylinder", "pits"]
+__all__ = ["Pit", "clusters", "fit_cylinder", "pits"]
+
+
+def clusters(points: np.ndarray, radius_m: float) -> tuple[int, np.ndarray]:
+    """(how many, which of each point): the connected clusters of points closer than
+    ``radius_m`` (single linkage)."""
+    pairs = cKDTree(points).query_pairs(radius_m, output_type="ndarray")
+    n = len(points)
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    return connected_components(graph, directed=False)
 
 
 class Pit(NamedTuple):
@@ -71,9 +80,7 @@ def pits(points: np.ndarray, min_depth_m: float = 0.0006, cluster_m: float = 0.0
     if len(inside) < 2:
         return Pit(0.0, len(inside), (0.0, 0.0, 0.0), spread)
     pts = points[inside]
-    pairs = cKDTree(pts).query_pairs(cluster_m, output_type="ndarray")
-    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(pts),) * 2)
-    n, which = connected_components(graph, directed=False)
+    n, which = clusters(pts, cluster_m)
     best = max(range(n), key=lambda k: -r[inside][which == k].sum())
     members = which == best
     depth = float(-np.median(r[inside][members]))
