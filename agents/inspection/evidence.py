@@ -272,7 +272,7 @@ def _unexplained(
         return []
     pts = cloud[far]
     n, which = clusters(pts, config.cluster_m)
-    clusters = []
+    found = []
     for k in range(n):
         members = np.flatnonzero(which == k)
         near_labels = labels[j[far[members]]]
@@ -280,5 +280,5 @@ def _unexplained(
         c = pts[members]
         extent_mm = float(1e3 * np.linalg.norm(c.max(0) - c.min(0)))
         centre = tuple(float(v) for v in c.mean(0))
-        clusters.append(Unexplained(len(members), centre, extent_mm, at))
-    return sorted(clusters, key=lambda u: -u.points)
+        found.append(Unexplained(len(members), centre, extent_mm, at))
+    return sorted(found, key=lambda u: -u.points)
