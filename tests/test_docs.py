@@ -28,6 +28,7 @@ import pytest
 
 import agents.cell.cli
 import agents.evaluation.cli
+import agents.evaluation.condition_fit
 import agents.evaluation.estimate_calibration
 import agents.learning.distill
 import agents.learning.sweep
@@ -56,6 +57,7 @@ PARSERS: dict[str, Callable[[], argparse.ArgumentParser]] = {
     "vppservice": vppservice.cli.build_parser,
     "vpp": vppservice.demo.build_parser,
     "vpp-calibrate-estimate": agents.evaluation.estimate_calibration._parser,
+    "vpp-fit-condition": agents.evaluation.condition_fit._parser,
     "vpp-ros": vppros.cli.build_parser,
 }
 

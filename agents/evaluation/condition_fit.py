@@ -135,7 +135,11 @@ def score(rows: Sequence[dict[str, Any]], model: ConditionModel) -> dict[str, An
     conditions = sorted({r["meta"]["condition"] for r in rows})
     by_condition = {c: table([i for i, r in enumerate(rows) if r["meta"]["condition"] == c])
                     for c in conditions}  # fmt: skip
-    return {"episodes": len(rows), "all": table(range(len(rows))), "by_condition": by_condition}
+    reliable = {c: round(100.0 * float(np.mean([model.reliable(r["values"]) for r in rows
+                                                 if r["meta"]["condition"] == c])), 1)
+                for c in conditions}  # fmt: skip
+    return {"episodes": len(rows), "all": table(range(len(rows))), "by_condition": by_condition,
+            "reliable_pct": reliable}  # fmt: skip
 
 
 def _picture(
