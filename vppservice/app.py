@@ -23,7 +23,7 @@ from starlette.concurrency import run_in_threadpool
 from starlette.exceptions import HTTPException
 
 from agents.cell import CellError
-from agents.planning import NextViewError, NoReachableViewError
+from agents.planning import NextViewError, NoReachableViewError, PolicyUnavailableError
 from vppservice.auth import BearerAuth, document_security
 from vppservice.errors import ServiceError
 from vppservice.metrics import ServiceMetrics
@@ -74,6 +74,10 @@ def _install_handlers(app: FastAPI) -> None:
         detail = {"reason": "no_reachable_view", "last_failure": exc.reason, "tried": exc.tried,
                   "message": str(exc)}  # fmt: skip
         return error_response(request.scope, 409, detail)
+
+    @app.exception_handler(PolicyUnavailableError)
+    async def policy_unavailable(request: Request, exc: PolicyUnavailableError) -> JSONResponse:
+        return error_response(request.scope, 503, str(exc))
 
     @app.exception_handler(NextViewError)
     async def next_view_error(request: Request, exc: NextViewError) -> JSONResponse:

@@ -211,7 +211,10 @@ class Runtime:
             if readable
             else {}
         )
-        self.policies: dict[str, NextViewPlanner] = discover_planners(camera, settings.policy_dir)
+        self.policies: dict[str, NextViewPlanner] = discover_planners(
+            camera, settings.policy_dir,
+            deferred=self.policy_sha256 if settings.defer_policies else None,
+        )  # fmt: skip
         make = (lambda: Cell.from_yaml(settings.cell_yaml)) if settings.cell_yaml else Cell.default
         self.cells = CellPool(
             [make() for _ in range(settings.cells)], settings.cell_wait_s, settings.retry_after_s
@@ -304,7 +307,6 @@ class Runtime:
                 pairs = cell.colliding_pairs(joints, turntable_deg)
                 reason = f"current joints collide at {turntable_deg} deg: {pairs}"
                 raise NoReachableViewError(reason, exc.tried) from None
-
 
     def condition(
         self, points_object: np.ndarray, scan_poses: Sequence[tuple[np.ndarray, float]]

@@ -54,6 +54,9 @@ class ServiceSettings(BaseSettings):
         torch_threads: torch intra-op threads of the process (one decision at a time per cell).
         allow_unlocked_policies: load policy files that ``policies.lock`` does not list or whose
             hash changed (they are pickles: the lock file is the trust boundary).
+        defer_policies: load a learned policy's model at its first decision, not at start (a
+            worker then serves within seconds; the file is checked against its hash again
+            right before it is unpickled).
         worker_healthcheck_s: how long uvicorn's supervisor waits for a worker's ping reply
             before killing it [s]; loading torch and the policies can hold the interpreter lock
             past uvicorn's 5 s default on a busy machine.
@@ -100,6 +103,7 @@ class ServiceSettings(BaseSettings):
     retry_after_s: int = Field(1, ge=1)
     torch_threads: int = Field(1, ge=1, le=256)
     allow_unlocked_policies: bool = False
+    defer_policies: bool = True
     worker_healthcheck_s: int = Field(60, ge=1)
     graceful_shutdown_s: int = Field(30, ge=1)
     decision_log: bool = True

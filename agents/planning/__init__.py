@@ -16,6 +16,7 @@ from agents.planning.errors import (
     NextViewError,
     NoReachableViewError,
     PolicyMismatchError,
+    PolicyUnavailableError,
     UnknownPolicyError,
 )
 from agents.planning.learned import LearnedPlanner
@@ -43,6 +44,7 @@ __all__ = [
     "NoReachableViewError",
     "PlanningState",
     "PolicyMismatchError",
+    "PolicyUnavailableError",
     "ShapePrior",
     "ShapePriorPlanner",
     "UnknownPolicyError",

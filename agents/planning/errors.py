@@ -3,7 +3,13 @@ and every face (HTTP, ROS 2, the demo) name them without importing each other.""
 
 from __future__ import annotations
 
-__all__ = ["NextViewError", "NoReachableViewError", "PolicyMismatchError", "UnknownPolicyError"]
+__all__ = [
+    "NextViewError",
+    "NoReachableViewError",
+    "PolicyMismatchError",
+    "PolicyUnavailableError",
+    "UnknownPolicyError",
+]
 
 
 class NextViewError(Exception):
@@ -19,6 +25,11 @@ class UnknownPolicyError(NextViewError, KeyError):
 
 class PolicyMismatchError(NextViewError, ValueError):
     """The request asks for an action variant the policy does not output."""
+
+
+class PolicyUnavailableError(NextViewError):
+    """A policy on offer cannot decide now: its file, loaded at its first decision, changed
+    since its hash was checked, or does not load (the service's fault, not the request's)."""
 
 
 class NoReachableViewError(NextViewError):

@@ -15,7 +15,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from agents.policies.load import LoadedPolicy, load_policy, pin_torch_threads
+from agents.planning.errors import PolicyUnavailableError
+from agents.policies.errors import PolicyError
+from agents.policies.load import LoadedPolicy, load_policy, pin_torch_threads, read_policy_config
+from motorgen.card import sha256_file
 
 if TYPE_CHECKING:
     from agents.cell import Cell
@@ -29,19 +32,23 @@ class LearnedPlanner:
     """A policy from ``<name>.zip`` + ``<name>.json`` (``NextViewPlanner``).
 
     Args:
-        policy: the loaded policy.
+        policy: the loaded policy, or (``deferred``) its configuration alone, the model loaded
+            at the first decision.
     """
 
     kind = "learned"
 
     def __init__(self, policy: LoadedPolicy) -> None:
-        self.policy = policy
+        self._policy: LoadedPolicy | None = policy if policy.model is not None else None
+        self._settings = policy  # what it was trained for: read from its config alone
         self.name = policy.name
         self.action_types = (policy.action_type,)
         self.n_points = policy.n_points
         self.max_steps = policy.max_steps
         self.turntable = policy.turntable
-        self._lock = threading.Lock()  # one torch forward pass at a time per model
+        self._path: Path | None = None
+        self._sha256: str | None = None
+        self._lock = threading.Lock()  # one torch forward pass (or the one load) at a time
 
     @classmethod
     def load(cls, path: str | Path, torch_threads: int | None = None) -> LearnedPlanner:
@@ -51,11 +58,53 @@ class LearnedPlanner:
             pin_torch_threads(torch_threads)
         return cls(load_policy(path))
 
+    @classmethod
+    def deferred(cls, path: str | Path, sha256: str | None = None) -> LearnedPlanner:
+        """The planner of ``path`` with its model loaded at the first decision, not now: a
+        service worker serves within seconds of starting, and a policy no request names costs
+        nothing (0.6 s and ~40 MB each, loaded). The configuration is read now. With ``sha256``
+        (the policy lock's hash, checked when the folder was opened), the file is checked
+        again right before it is unpickled: it may have been replaced since.
+
+        Raises:
+            PolicyError: the configuration is missing or not a policy's.
+        """
+        path = Path(path)
+        planner = cls(read_policy_config(path))
+        planner._path, planner._sha256 = path, sha256
+        return planner
+
+    @property
+    def policy(self) -> LoadedPolicy:
+        """The loaded policy (loaded now if deferred).
+
+        Raises:
+            PolicyUnavailableError: the file changed since its hash was checked, or does not
+                load.
+        """
+        if self._policy is None:
+            with self._lock:
+                if self._policy is None:
+                    self._policy = self._load_deferred()
+        return self._policy
+
+    def _load_deferred(self) -> LoadedPolicy:
+        path = self._path
+        if path is None:
+            raise PolicyUnavailableError(f"policy {self.name!r} has no model and no file")
+        try:
+            if self._sha256 is not None and sha256_file(path) != self._sha256:
+                raise PolicyError(f"{path.name} changed since its hash was checked against "
+                                  "the lock: restart to check it again")  # fmt: skip
+            return load_policy(path)
+        except (PolicyError, OSError, ValueError) as exc:
+            raise PolicyUnavailableError(f"policy {self.name!r} is not available: {exc}") from exc
+
     def env_kwargs(self) -> dict[str, Any]:
         """The environment arguments the policy's observation and actions assume (evaluation)."""
-        env = self.policy.config["env"]
+        env = self._settings.config["env"]
         keys = ("action_type", "n_points", "scanner", "binning")
-        return {k: env[k] for k in keys if k in env} | {"turntable": self.policy.turntable}
+        return {k: env[k] for k in keys if k in env} | {"turntable": self._settings.turntable}
 
     def propose(
         self, cell: Cell, state: PlanningState, mapper: ActionMapper, ranges: ViewRanges
@@ -63,10 +112,13 @@ class LearnedPlanner:
         observation = state.observation
         if observation is None:
             raise ValueError(f"{self.name} reads an encoded observation: the caller encodes it")
+        policy = self.policy
         with self._lock:
-            action = self.policy.act(observation)
-            survey = self.policy.survey
-            first = None if survey is None else survey.action(
-                observation, state.scans_done, mapper, ranges
+            action = policy.act(observation)
+            survey = policy.survey
+            first = (
+                None
+                if survey is None
+                else survey.action(observation, state.scans_done, mapper, ranges)
             )
         return action[None] if first is None else np.stack([first, action])

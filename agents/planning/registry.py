@@ -10,7 +10,7 @@ cache at first use when no file of that name is in the policy folder
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -88,7 +88,10 @@ def load_planner(path: str | Path) -> NextViewPlanner:
 
 
 def discover_planners(
-    camera: CameraModel, policy_dir: str | Path = POLICY_DIR, default: bool | None = None
+    camera: CameraModel,
+    policy_dir: str | Path = POLICY_DIR,
+    default: bool | None = None,
+    deferred: Mapping[str, str] | None = None,
 ) -> dict[str, NextViewPlanner]:
     """The planners on offer: every planner file of ``policy_dir``, the default shape prior
     (built into the cache when the folder has none and ``default`` is set) and the heuristic.
@@ -99,6 +102,9 @@ def discover_planners(
         default: add the default prior when the folder holds no ``DEFAULT_POLICY`` file; None:
             when the folder holds the default prior's fingerprint (the shipped folder and its
             copies; a deployment's own folder offers what it holds).
+        deferred: with the folder's checked hashes (file name -> sha256, ``verify_policy_lock``),
+            the learned policies' models load at their first decision
+            (``LearnedPlanner.deferred``), each checked against its hash again then.
 
     Returns:
         name -> planner; the heuristic under "heuristic".
@@ -111,5 +117,8 @@ def discover_planners(
     if default and all(p.stem != DEFAULT_POLICY for p in files):
         files.append(resolve_planner_file(DEFAULT_POLICY, policy_dir))
     for path in files:
-        planners[path.stem] = load_planner(path)
+        if deferred is not None and path.suffix.lower() == ".zip":
+            planners[path.stem] = LearnedPlanner.deferred(path, deferred.get(path.name))
+        else:
+            planners[path.stem] = load_planner(path)
     return planners

@@ -34,6 +34,7 @@ __all__ = [
     "PolicyLockError",
     "load_policy",
     "pin_torch_threads",
+    "read_policy_config",
     "verify_policy_lock",
 ]
 
@@ -107,14 +108,15 @@ class LoadedPolicy:
 
     Attributes:
         name: the file stem, e.g. "sac_dense_3t1r".
-        model: the SB3 algorithm (only ``predict`` is used).
+        model: the SB3 algorithm (only ``predict`` is used); None for a configuration read
+            alone (``read_policy_config``).
         config: the training config written next to the model.
         survey: the first two views of a policy trained with a survey start
             (``agents.policies.canonical.SurveyPlan``); None for the others.
     """
 
     name: str
-    model: BaseAlgorithm
+    model: BaseAlgorithm | None
     config: dict[str, Any]
     survey: SurveyPlan | None = None
 
@@ -138,12 +140,39 @@ class LoadedPolicy:
 
     def act(self, observation: dict[str, np.ndarray]) -> np.ndarray:
         """Deterministic action for one observation of ``agents.env.observation_space``."""
+        if self.model is None:
+            raise PolicyError(f"policy {self.name!r}: its configuration alone, no model")
         action, _ = self.model.predict(observation, deterministic=True)
         return np.asarray(action, dtype=np.float32)
 
 
 def _config_path(path: Path) -> Path:
     return path.with_suffix(".json")
+
+
+def read_policy_config(path: str | Path) -> LoadedPolicy:
+    """``<path>.json``, the config of ``<path>.zip``, without loading the model (``model`` is
+    None): what the policy was trained for, checked as ``load_policy`` checks it.
+
+    Raises:
+        PolicyError: either file is missing or the config is not a policy's.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise PolicyError(f"policy {path} not found")
+    config_path = _config_path(path)
+    if not config_path.is_file():
+        raise PolicyError(f"policy config {config_path} not found (written by vpp-train)")
+    try:
+        config = json.loads(config_path.read_text())
+        settings = LoadedPolicy(path.stem, None, config)
+        _read = (settings.action_type, settings.n_points, settings.max_steps, settings.turntable)
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
+        raise PolicyError(f"{config_path}: not a policy config ({exc})") from exc
+    algo = config.get("algo")
+    if algo not in ALGORITHMS:
+        raise PolicyError(f"{config_path}: algo {algo!r} must be one of {sorted(ALGORITHMS)}")
+    return settings
 
 
 def load_policy(path: str | Path) -> LoadedPolicy:
@@ -153,15 +182,8 @@ def load_policy(path: str | Path) -> LoadedPolicy:
         PolicyError: the files are missing or inconsistent.
     """
     path = Path(path)
-    if not path.is_file():
-        raise PolicyError(f"policy {path} not found")
-    config_path = _config_path(path)
-    if not config_path.is_file():
-        raise PolicyError(f"policy config {config_path} not found (written by vpp-train)")
-    config = json.loads(config_path.read_text())
-    algo = config.get("algo")
-    if algo not in ALGORITHMS:
-        raise PolicyError(f"{config_path}: algo {algo!r} must be one of {sorted(ALGORITHMS)}")
+    config = read_policy_config(path).config
+    algo = config["algo"]
     model = ALGORITHMS[algo].load(path, device="cpu")
     expected = (int(config["env"]["n_points"]), 3)
     cloud_space = getattr(model.observation_space, "spaces", {}).get("cloud")

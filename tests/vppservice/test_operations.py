@@ -293,3 +293,31 @@ def test_an_answer_given_while_requests_wait_for_a_cell_asks_the_client_to_recon
     assert "connection" not in answers[0].headers
     assert "connection" not in answers[2 * cells - 1].headers
     assert answers[2 * cells].headers["connection"] == "close"
+
+
+def test_a_learned_policy_loads_at_its_first_decision_and_is_checked_again_then(
+    tmp_path, request_json
+):
+    """A worker serves without unpickling any PPO model; the one a request names is loaded
+    then, after its file is checked against the hash taken at start: a file swapped in between
+    is refused with a 503 naming it, and the other policies keep serving."""
+    folder = _policy_copy(_policy_copy(tmp_path), "ppo_dense_3t3r")
+    shutil.copy(POLICY_DIR / LOCK_NAME, folder / LOCK_NAME)
+    app = create_app(ServiceSettings(cells=1, policy_dir=folder, policy="ppo_dense_3t1r"))
+    with TestClient(app) as client:
+        assert app.state.loader.wait(120.0), app.state.loader.error
+        policies = app.state.loader.get().policies
+        learned = [p for p in policies.values() if p.kind == "learned"]
+        assert learned and all(p._policy is None for p in learned)  # nothing unpickled yet
+        listed = {p["name"]: p for p in client.get("/policies").json()}
+        assert listed["ppo_dense_3t1r"]["n_points"] == 256  # read from its config alone
+        ok = client.post("/next-view", json={**request_json, "policy": "ppo_dense_3t1r"})
+        assert ok.status_code == 200, ok.text
+        assert policies["ppo_dense_3t1r"]._policy is not None
+        with (folder / "ppo_dense_3t3r.zip").open("ab") as f:
+            f.write(b"\0")  # swapped after the start's check
+        refused = client.post("/next-view", json={**request_json, "policy": "ppo_dense_3t3r"})
+        again = client.post("/next-view", json={**request_json, "policy": "ppo_dense_3t1r"})
+    assert refused.status_code == 503, refused.text
+    assert "ppo_dense_3t3r.zip changed since its hash was checked" in refused.json()["detail"]
+    assert again.status_code == 200
