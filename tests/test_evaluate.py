@@ -24,6 +24,26 @@ def test_vpp_eval_writes_the_table_json_and_plot_for_each_agent(motor_dir, tmp_p
     assert "| random |" in capsys.readouterr().out
 
 
+def test_vpp_eval_with_a_condition_report_scores_it_against_the_manifests(motor_dir, tmp_path):
+    """motor_dir's parts are intact: every episode gets a report, the manifests' tags beside it,
+    and the summary counts each tag's parts and reports (here: none of either, and no false
+    alarm from a reliable fit)."""
+    out = tmp_path / "eval"
+    argv = ["--agent", "shape_prior", "--stop", "estimate", "--condition-report", "--motors",
+            str(motor_dir), "--split", "all", "--episodes", "1", "--out", str(out)]  # fmt: skip
+    assert main(argv) == 0
+    report = json.loads((out / "eval.json").read_text())
+    (episode,) = report["episodes"]
+    assert episode["true_tags"] == [] and episode["condition_tags"] == []  # no false alarm
+    assert set(episode["condition_states"]) == {
+        "housing", "end_cap", "flange", "nose", "pinion", "solenoid", "terminals",
+        "through_bolts", "ear"}  # fmt: skip
+    metrics = report["summary"][0]["condition"]
+    assert all(m["parts"] == 0 for m in metrics.values())
+    assert sum(m["said"] for m in metrics.values()) == len(episode["condition_tags"])
+    assert "| agent | tag | parts | said | precision | recall |" in (out / "eval.md").read_text()
+
+
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
