@@ -16,6 +16,7 @@
 from __future__ import annotations
 
 import argparse
+import io
 import json
 import sys
 from collections.abc import Iterator, Sequence
@@ -27,7 +28,7 @@ from tqdm import tqdm
 
 from agents.common.cli_checks import HelpFormatter, add_version, check_output_file, command_args
 from agents.env.conditions import CONDITIONS
-from agents.evaluation.condition_metrics import TAGS, tag_counts
+from agents.evaluation.condition_metrics import tag_scores
 from agents.inspection.condition_model import (
     TAG_FEATURES,
     ConditionModel,
@@ -42,8 +43,6 @@ FEATURES_FILE = "features.jsonl"
 
 
 def _write_episode(out: Path, episode: Any) -> Path:
-    import io
-
     meta = {"tags": episode.tags, "seen": episode.seen, "condition": episode.condition,
             "motor_id": episode.motor_id, "placement": episode.placement,
             "coverage_pct": episode.coverage_pct}  # fmt: skip
@@ -122,15 +121,7 @@ def score(rows: Sequence[dict[str, Any]], model: ConditionModel) -> dict[str, An
     truth = [r["meta"]["tags"] for r in rows]
 
     def table(index: Sequence[int]) -> dict[str, dict[str, Any]]:
-        counts = tag_counts([said[i] for i in index], [truth[i] for i in index])
-        out = {}
-        for tag in TAGS:
-            c = counts[tag]
-            n_said, n_real = c["tp"] + c["fp"], c["tp"] + c["fn"]
-            out[tag] = {"parts": n_real, "said": n_said,
-                        "precision": round(c["tp"] / n_said, 3) if n_said else None,
-                        "recall": round(c["tp"] / n_real, 3) if n_real else None}  # fmt: skip
-        return out
+        return tag_scores([said[i] for i in index], [truth[i] for i in index])
 
     conditions = sorted({r["meta"]["condition"] for r in rows})
     by_condition = {c: table([i for i, r in enumerate(rows) if r["meta"]["condition"] == c])

@@ -7,7 +7,7 @@ from typing import Any
 
 from motorgen.conditions import DEFECT_TABLE
 
-__all__ = ["TAGS", "condition_metrics", "condition_table", "tag_counts"]
+__all__ = ["TAGS", "condition_metrics", "condition_table", "tag_counts", "tag_scores"]
 
 TAGS: tuple[str, ...] = tuple(spec.tag for spec in DEFECT_TABLE)
 
@@ -24,11 +24,12 @@ def tag_counts(said: Sequence[Sequence[str]], truth: Sequence[Sequence[str]]) ->
     return counts
 
 
-def condition_metrics(records: Sequence[Any]) -> dict[str, dict[str, Any]]:
-    """Per tag over the episodes with a report and a manifest: ``parts`` (with the tag),
-    ``said``, ``precision`` and ``recall`` (None where undefined: nothing said, no such part)."""
-    rs = [r for r in records if r.condition_tags is not None and r.true_tags is not None]
-    counts = tag_counts([r.condition_tags for r in rs], [r.true_tags for r in rs])
+def tag_scores(
+    said: Sequence[Sequence[str]], truth: Sequence[Sequence[str]]
+) -> dict[str, dict[str, Any]]:
+    """Per tag over the parts: ``parts`` (with the tag), ``said``, ``precision`` and ``recall``
+    (None where undefined: nothing said, no such part)."""
+    counts = tag_counts(said, truth)
     out = {}
     for tag, c in counts.items():
         said, real = c["tp"] + c["fp"], c["tp"] + c["fn"]
@@ -36,6 +37,12 @@ def condition_metrics(records: Sequence[Any]) -> dict[str, dict[str, Any]]:
                     "precision": round(c["tp"] / said, 3) if said else None,
                     "recall": round(c["tp"] / real, 3) if real else None}  # fmt: skip
     return out
+
+
+def condition_metrics(records: Sequence[Any]) -> dict[str, dict[str, Any]]:
+    """``tag_scores`` over the episodes with a report and a manifest."""
+    rs = [r for r in records if r.condition_tags is not None and r.true_tags is not None]
+    return tag_scores([r.condition_tags for r in rs], [r.true_tags for r in rs])
 
 
 def condition_table(rows: Sequence[dict[str, Any]]) -> str:

@@ -198,8 +198,7 @@ def _best_roll(ref: Reference, cloud: np.ndarray, s: float, R: np.ndarray, t: np
     """The alignment turned about the reference's motor axis (x through the yoke's middle) by
     the multiple of 360 / ``steps`` degrees with the lowest capped distance: the yoke is round,
     so a trimmed fit can settle at any roll once the solenoid is trimmed away as outliers."""
-    housing = ref.points[ref.component("housing")]
-    centre = np.array([0.0, 0.0, 0.5 * (housing[:, 2].min() + housing[:, 2].max())])
+    centre = ref.axis_centre
     best = (_capped(ref, cloud, s, R, t), R, t)
     for k in range(1, steps):
         a = 2 * np.pi * k / steps

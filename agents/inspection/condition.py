@@ -154,8 +154,11 @@ def evidence_features(
     component, the evidence of the aligned reference that explains it best; per attachment
     zone, the largest and the total unexplained material that no aligned reference explains."""
     values: dict[str, float] = {"residual_mm": 1e3 * per_reference[0][0].residual_m}
-    for name in COMPONENTS:
-        found = [e for _, ev, _ in per_reference for e in ev if e.component == name]
+    by_component: dict[str, list[ComponentEvidence]] = {name: [] for name in COMPONENTS}
+    for _, evidence, _ in per_reference:
+        for e in evidence:
+            by_component[e.component].append(e)
+    for name, found in by_component.items():
         if not found:
             values.update({f"{name}.{f}": 0.0 for f in COMPONENT_FEATURES})
             continue
@@ -166,10 +169,9 @@ def evidence_features(
                        f"{name}.distal_sunk_mm": min(e.distal_sunk_mm for e in found),
                        f"{name}.shift_mm": best.shift_mm})  # fmt: skip
     for name in ("flange", "nose"):  # a gap every aligned reference's surface shows
-        found = [e for _, ev, _ in per_reference for e in ev if e.component == name]
-        values[f"{name}.sector_gap"] = min((e.sector_gap for e in found), default=0.0)
+        values[f"{name}.sector_gap"] = min((e.sector_gap for e in by_component[name]), default=0.0)
     for name in ("housing", "solenoid"):  # a pit every aligned reference's surface shows
-        found = [e for _, ev, _ in per_reference for e in ev if e.component == name]
+        found = by_component[name]
         deepest = min(found, key=lambda e: e.pit_mm, default=None)
         values[f"{name}.pit_mm"] = deepest.pit_mm if deepest else 0.0
         values[f"{name}.pit_points"] = float(deepest.pit_points) if deepest else 0.0

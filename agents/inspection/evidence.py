@@ -210,8 +210,11 @@ def component_evidence(
                 centre_object_m=tuple(float(v) for v in placed[idx].mean(0)),
             )
         )
-    out = _with_pits(out, reference, alignment, cloud, placed, config)
-    return out, _unexplained(cloud, placed, reference.labels, config)
+    # every scanned point's nearest placed reference sample: what the pits and the
+    # unexplained material both read
+    nearest = cKDTree(placed).query(cloud)
+    out = _with_pits(out, reference, alignment, cloud, nearest, config)
+    return out, _unexplained(cloud, nearest, reference.labels, config)
 
 
 # the components whose damage takes a sector about the axis away (a broken segment, a chip)
@@ -222,8 +225,7 @@ _SECTORS, _MIN_SECTOR_SAMPLES = 12, 8
 def _sector_gap(reference: Reference, at: np.ndarray, empty: np.ndarray) -> float:
     """The emptiest sector's share of empty looked-at samples less the median sector's (angles
     about the motor's axis in the reference's frame: y = 0, z at the yoke's middle)."""
-    housing = reference.points[reference.component("housing")]
-    zc = 0.5 * (housing[:, 2].min() + housing[:, 2].max()) if len(housing) else 0.0
+    zc = reference.axis_centre[2]
     p = reference.points[at]
     sector = ((np.arctan2(p[:, 2] - zc, p[:, 1]) + np.pi) / (2 * np.pi) * _SECTORS).astype(int)
     shares = [empty[sector == k].mean() for k in range(_SECTORS)
@@ -242,10 +244,10 @@ def _with_pits(
     reference: Reference,
     alignment: Alignment,
     cloud: np.ndarray,
-    placed: np.ndarray,
+    nearest: tuple[np.ndarray, np.ndarray],
     config: EvidenceConfig,
 ) -> list[ComponentEvidence]:
-    d, j = cKDTree(placed).query(cloud)
+    d, j = nearest
     out = []
     for e in evidence:
         if e.component not in _ROUND:
@@ -264,9 +266,12 @@ def _with_pits(
 
 
 def _unexplained(
-    cloud: np.ndarray, placed: np.ndarray, labels: np.ndarray, config: EvidenceConfig
+    cloud: np.ndarray,
+    nearest: tuple[np.ndarray, np.ndarray],
+    labels: np.ndarray,
+    config: EvidenceConfig,
 ) -> list[Unexplained]:
-    d, j = cKDTree(placed).query(cloud)
+    d, j = nearest
     far = np.flatnonzero(d > config.unexplained_m)
     if not len(far):
         return []

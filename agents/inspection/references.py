@@ -22,7 +22,6 @@ from functools import cached_property
 from pathlib import Path
 
 import numpy as np
-import trimesh
 from scipy.spatial import cKDTree
 
 from agents.common.assets import cache_dir
@@ -116,13 +115,18 @@ class Reference:
         return cache[name]
 
     @cached_property
+    def axis_centre(self) -> np.ndarray:
+        """(0, 0, z) a point of the motor's axis (x) in its frame: y = 0 on the axis (motorgen's
+        frame), z at the yoke's middle; what the roll search turns about and the sectors of the
+        flange and the nose are counted about."""
+        housing = self.points[self.component("housing")]
+        z = 0.5 * (housing[:, 2].min() + housing[:, 2].max()) if len(housing) else 0.0
+        return np.array([0.0, 0.0, z])
+
+    @cached_property
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """(low, high) corners of its samples' box."""
         return self.points.min(0), self.points.max(0)
-
-    @property
-    def mesh(self) -> trimesh.Trimesh:
-        return trimesh.Trimesh(self.vertices, self.faces, process=False)
 
     def component(self, name: str) -> np.ndarray:
         """Indices of the samples of component ``name``."""
