@@ -104,9 +104,8 @@ class InspectionSession:
         record = self.record
         if record.scans_done < 1:
             raise VppRosError("no scan yet: a condition report needs at least one")
-        poses = [(np.asarray(h["joints"]), h["turntable_deg"]) for h in record.history]
         try:
-            report = self.runtime.condition(record.voxels.centroids(), poses)
+            report = self.runtime.condition(record.voxels.centroids(), record.scan_poses())
         except ValueError as exc:
             raise VppRosError(str(exc)) from None
         return {"session_id": record.session_id, "scans_done": record.scans_done,
@@ -116,7 +115,7 @@ class InspectionSession:
         """The next view from the cumulative cloud and the current joints (``Runtime.decide``),
         and the cloud's coverage estimate (``Runtime.estimate``)."""
         record, runtime = self.record, self.runtime
-        poses = [(np.asarray(h["joints"]), h["turntable_deg"]) for h in record.history]
+        poses = record.scan_poses()
         points = record.voxels.centroids()
         decision = runtime.decide(
             points, "object", current.q, current.turntable_deg, record.scans_done,

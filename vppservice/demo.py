@@ -146,12 +146,17 @@ class SimulatedStation:
     def check(self, answer: NextViewResponse) -> str:
         """Why the returned motion must not be executed, or "" if it is safe on the true part."""
         path = np.asarray(answer.joint_path.q, dtype=float)
-        table = float(answer.turntable_deg)
-        if not np.allclose(path[0], self.q, atol=1e-9):
+        return self.motion_problem(path, float(answer.turntable_deg), start_atol_rad=1e-9)
+
+    def motion_problem(self, path: np.ndarray, turntable_deg: float, start_atol_rad: float) -> str:
+        """Why a joint path (N, 6) [rad] and a table target [deg] must not be executed on the true
+        part, or "" if they are safe: the path must start where the arm stands (within
+        ``start_atol_rad``), and neither the table turn nor the path may collide with the part."""
+        if not np.allclose(path[0], self.q, atol=start_atol_rad):
             return "path does not start at the current joints"
-        if not self.cell.is_valid(self.q, table):
+        if not self.cell.is_valid(self.q, turntable_deg):
             return "the table turn collides with the true part"
-        if not self.cell.check_path(path, table):
+        if not self.cell.check_path(path, turntable_deg):
             return "path collides with the true part"
         return ""
 

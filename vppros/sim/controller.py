@@ -43,13 +43,7 @@ def motion_problem(station: SimulatedStation, path: np.ndarray, turntable_deg: f
         path: (N, 6) joint path in UR's order [rad].
         turntable_deg: the table's target [deg].
     """
-    if not np.allclose(path[0], station.q, atol=_START_TOLERANCE_RAD):
-        return "path does not start at the current joints"
-    if not station.cell.is_valid(station.q, turntable_deg):
-        return "the table turn collides with the true part"
-    if not station.cell.check_path(path, turntable_deg):
-        return "path collides with the true part"
-    return ""
+    return station.motion_problem(path, turntable_deg, start_atol_rad=_START_TOLERANCE_RAD)
 
 
 class ControllerNode(Node):

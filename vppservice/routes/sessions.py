@@ -26,7 +26,6 @@ import sys
 import threading
 import time
 
-import numpy as np
 from fastapi import APIRouter, Query, Request, Response
 from fastapi.exceptions import RequestValidationError
 from pydantic import ValidationError
@@ -214,8 +213,7 @@ def _scan(
         if len(cloud.points_object):
             session.voxels.add(cloud.points_object)
             session.scans_done += 1
-        poses = [(np.asarray(r["joints"]), r["turntable_deg"]) for r in session.history
-                 if r["cloud"]["used"]]  # fmt: skip
+        poses = session.scan_poses()
         if len(cloud.points_object):
             poses.append((q, fields.turntable_deg))
         points = session.voxels.centroids()
@@ -310,11 +308,9 @@ def _condition(runtime: Runtime, store: SessionStore, session_id: str) -> Condit
         raise RequestValidationError([{"loc": ("path", "session_id"), "type": "value_error",
                                        "msg": f"session {session_id!r} has no scan yet: a "
                                               "condition report needs at least one"}])  # fmt: skip
-    poses = [(np.asarray(r["joints"]), r["turntable_deg"]) for r in session.history
-             if r["cloud"]["used"]]  # fmt: skip
     t0 = time.perf_counter()
     try:
-        report = runtime.condition(session.voxels.centroids(), poses)
+        report = runtime.condition(session.voxels.centroids(), session.scan_poses())
     except ValueError as exc:
         raise RequestValidationError(
             [{"loc": ("path", "session_id"), "msg": str(exc), "type": "value_error"}]

@@ -79,6 +79,13 @@ class Session:
     # A default: sessions saved before idempotency keys existed load without one.
     idempotency: dict[str, dict[str, Any]] = dataclasses.field(default_factory=dict)
 
+    def scan_poses(self) -> list[tuple[np.ndarray, float]]:
+        """(joints [rad], table angle [deg]) of every scan the cloud holds (the history's
+        records whose cloud added points): the views taken, for the coverage estimate and the
+        condition report."""
+        return [(np.asarray(r["joints"]), r["turntable_deg"]) for r in self.history
+                if r["cloud"]["used"]]  # fmt: skip
+
     def remember(self, key: str, fingerprint: str, answer: dict[str, Any]) -> None:
         """Record the answer of the scan that came with ``key`` (the newest one of the history).
 
