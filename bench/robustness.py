@@ -181,20 +181,6 @@ def _catalogue() -> list[Probe]:
     return probes
 
 
-def _worker_pids(parent: int) -> list[int]:
-    out = subprocess.run(["pgrep", "-P", str(parent)], capture_output=True, text=True, check=False)
-    workers = []
-    for pid in (int(p) for p in out.stdout.split()):
-        try:
-            cmdline = Path(f"/proc/{pid}/cmdline").read_text()
-        except FileNotFoundError:  # ended since pgrep listed it (the killed worker, reaped)
-            continue
-        # uvicorn's multiprocessing spawns a resource tracker too: workers are those serving
-        if "vppservice" in cmdline or "spawn_main" in cmdline:
-            workers.append(pid)
-    return workers
-
-
 def _rss_mb(pid: int) -> float:
     text = Path(f"/proc/{pid}/status").read_text()
     return int(re.search(r"VmRSS:\s+(\d+)", text).group(1)) / 1024
@@ -298,7 +284,7 @@ def _health_while(url: str, send: Callable[[httpx.Client], httpx.Response], n: i
 def _kill_one_worker(service: ServiceProcess, payloads: list[LoadRequest], clients: int,
                      seconds: float) -> tuple[LoadResult, float]:  # fmt: skip
     """kill -9 a worker 2 s into a load run: the load's result and the recovery time [s]."""
-    before = _worker_pids(service.pid)
+    before = service.worker_pids()
     recovery: list[float] = []
 
     def kill_and_watch() -> None:
@@ -306,7 +292,7 @@ def _kill_one_worker(service: ServiceProcess, payloads: list[LoadRequest], clien
         os.kill(before[0], signal.SIGKILL)
         t0 = time.monotonic()
         while time.monotonic() - t0 < 300:
-            now = set(_worker_pids(service.pid)) - set(before)
+            now = set(service.worker_pids()) - set(before)
             if now and _serving(service.url, now):
                 recovery.append(time.monotonic() - t0)
                 return
@@ -380,7 +366,7 @@ def main() -> int:
         while log.read_text().count("Application startup complete") < 2:
             time.sleep(0.2)
         start_s = time.monotonic() - t0
-        pids = _worker_pids(service.pid)
+        pids = service.worker_pids()
         rss_start = [_rss_mb(p) for p in pids]
         killed_at_start = log.read_text().count("died")
 
@@ -396,7 +382,7 @@ def main() -> int:
             injected = pool.submit(_inject, service.url, args.seconds, 0.5)
             load = _load(service.url, payloads, args.clients, args.seconds)
             sent, bad_inject = injected.result()
-        rss_after_load = [_rss_mb(p) for p in _worker_pids(service.pid)]
+        rss_after_load = [_rss_mb(p) for p in service.worker_pids()]
 
         one_mib = b'{"points": [' + b"[0.1, 0.1, 0.1], " * (1024 * 1024 // 17 - 20) + b"[0,0,0]]"
         one_mib += b', "joints": %s, "turntable_deg": 0}' % json.dumps(Q).encode()
@@ -413,7 +399,7 @@ def main() -> int:
 
         kill_load, recovery_s = _kill_one_worker(service, payloads, args.clients,
                                                  max(10.0, args.seconds / 3))  # fmt: skip
-        rss_end = [_rss_mb(p) for p in _worker_pids(service.pid)]
+        rss_end = [_rss_mb(p) for p in service.worker_pids()]
 
     rows = [
         ("in-process decision of the load's requests, median [ms]", f"{decide_ms:.1f}"),

@@ -24,6 +24,7 @@ import uvicorn
 from pydantic import SecretStr, ValidationError
 
 from agents.common.cli_checks import LOG_LEVELS, add_version
+from vppservice.supervisor import Supervisor
 
 if TYPE_CHECKING:
     from vppservice.settings import ServiceSettings
@@ -161,8 +162,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(name, str(settings.torch_threads))
     prepare_caches(settings.policy_dir)
-    uvicorn.run(
-        "vppservice.app:create_app",
+    served = dict(
+        app="vppservice.app:create_app",
         factory=True,
         host=settings.host,
         port=settings.port,
@@ -173,6 +174,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         timeout_worker_healthcheck=settings.worker_healthcheck_s,
         timeout_graceful_shutdown=settings.graceful_shutdown_s,
     )
+    if settings.workers > 1:  # uvicorn.run's own branch, with a supervisor that sees a death
+        config = uvicorn.Config(**served)
+        Supervisor(config, sockets=[config.bind_socket()]).run()
+    else:
+        uvicorn.run(**served)
     return 0
 
 

@@ -21,6 +21,7 @@ from typing import NamedTuple
 import numpy as np
 
 from agents.cell import Cell
+from agents.cell.config import DEFAULT_YAML, load_config
 from agents.env.actions import ViewRanges
 from agents.inspection import (
     Calibration,
@@ -43,7 +44,8 @@ from agents.planning import (
     discover_planners,
 )
 from agents.planning.shape_prior import ShapePriorPlanner
-from agents.policies.load import PolicyError, pin_torch_threads, verify_policy_lock
+from agents.policies.errors import PolicyError
+from agents.policies.files import verify_policy_lock
 from agents.scanner import CameraModel
 from vppservice.cloud_input import frame_transform
 from vppservice.errors import CellBusyError, NotReadyError, OverloadedError
@@ -200,7 +202,6 @@ class Runtime:
 
     def __init__(self, settings: ServiceSettings) -> None:
         self.settings = settings
-        pin_torch_threads(settings.torch_threads)
         camera = CameraModel.load(settings.scanner)
         self.ranges = ViewRanges(r_m=(camera.min_distance_m, camera.max_distance_m))
         # The policies are pickles: their hashes are checked before any of them is loaded. A
@@ -214,11 +215,13 @@ class Runtime:
         self.policies: dict[str, NextViewPlanner] = discover_planners(
             camera, settings.policy_dir,
             deferred=self.policy_sha256 if settings.defer_policies else None,
+            torch_threads=settings.torch_threads,
         )  # fmt: skip
-        make = (lambda: Cell.from_yaml(settings.cell_yaml)) if settings.cell_yaml else Cell.default
+        config = load_config(settings.cell_yaml or DEFAULT_YAML)  # read once, one Cell per cell
         self.cells = CellPool(
-            [make() for _ in range(settings.cells)], settings.cell_wait_s, settings.retry_after_s
-        )
+            [Cell(config) for _ in range(settings.cells)], settings.cell_wait_s,
+            settings.retry_after_s,
+        )  # fmt: skip
         for name, chosen in list(self.policies.items()):
             check = getattr(chosen, "check", None)  # a prior is rendered for one seat and scanner
             if check is not None:
@@ -244,7 +247,7 @@ class Runtime:
         self.fallback = FallbackConfig(seed=settings.seed)
         # A cell of its own for the clouds' frames (~11 MB): a request that held a pool cell for
         # its camera pose would wait for the pool twice.
-        self._frames, self._frames_lock = make(), threading.Lock()
+        self._frames, self._frames_lock = Cell(config), threading.Lock()
         self._condition: ConditionEstimator | None = None
         self._condition_lock = threading.Lock()
 

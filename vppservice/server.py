@@ -91,6 +91,22 @@ class ServiceProcess:
         """The process id of the service (uvicorn's supervisor with several workers)."""
         return self._proc.pid if self._proc is not None else None
 
+    def worker_pids(self) -> list[int]:
+        """uvicorn's worker processes, with several workers (spawned: multiprocessing's resource
+        tracker, also a child, is not one); empty with one worker (the process serves itself)."""
+        if self.pid is None:
+            return []
+        out = subprocess.run(["pgrep", "-P", str(self.pid)], capture_output=True, text=True,
+                             check=False).stdout  # fmt: skip
+        pids = []
+        for pid in map(int, out.split()):
+            try:
+                if "spawn_main" in Path(f"/proc/{pid}/cmdline").read_text():
+                    pids.append(pid)
+            except FileNotFoundError:  # ended since pgrep listed it (a killed worker, reaped)
+                continue
+        return pids
+
     def stop(self) -> None:
         """Terminate the process (SIGTERM, then SIGKILL after 10 s)."""
         if self._proc is None or self._proc.poll() is not None:

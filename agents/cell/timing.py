@@ -1,16 +1,18 @@
-"""Time parametrisation of a joint path under velocity and acceleration limits (toppra)."""
+"""Time parametrisation of a joint path under velocity and acceleration limits (toppra).
+
+toppra is imported at the first time-optimal trajectory, not with the cell: toppra 0.6 imports
+matplotlib.pyplot at its own import (~0.5 s of a service worker's ~2 s of imports on 2 cores),
+and a worker starting to replace a killed one serves sooner without it.
+"""
 
 from __future__ import annotations
 
+import functools
 import itertools
+from types import ModuleType
 from typing import NamedTuple
 
 import numpy as np
-import toppra as ta
-import toppra.algorithm as algo
-import toppra.constraint as constraint
-
-ta.setup_logging("WARNING")
 
 
 class Trajectory(NamedTuple):
@@ -18,6 +20,16 @@ class Trajectory(NamedTuple):
 
     t: np.ndarray
     q: np.ndarray
+
+
+@functools.cache
+def _toppra() -> ModuleType:
+    import toppra  # here: see the module docstring
+    import toppra.algorithm
+    import toppra.constraint
+
+    toppra.setup_logging("WARNING")
+    return toppra
 
 
 def _path_parameter(waypoints: np.ndarray) -> np.ndarray:
@@ -40,13 +52,16 @@ def time_optimal(
     Returns:
         The timed trajectory, starting and ending at rest at the first and last waypoint.
     """
+    ta = _toppra()
     path = ta.SplineInterpolator(_path_parameter(waypoints), waypoints, bc_type="clamped")
     cons = [
-        constraint.JointVelocityConstraint(np.stack([-v_max, v_max], axis=1)),
-        constraint.JointAccelerationConstraint(np.stack([-a_max, a_max], axis=1)),
+        ta.constraint.JointVelocityConstraint(np.stack([-v_max, v_max], axis=1)),
+        ta.constraint.JointAccelerationConstraint(np.stack([-a_max, a_max], axis=1)),
     ]
     gridpoints = np.linspace(0.0, 1.0, 20 * len(waypoints) + 20)
-    instance = algo.TOPPRA(cons, path, gridpoints=gridpoints, parametrizer="ParametrizeConstAccel")
+    instance = ta.algorithm.TOPPRA(
+        cons, path, gridpoints=gridpoints, parametrizer="ParametrizeConstAccel"
+    )
     traj = instance.compute_trajectory(0.0, 0.0)
     if traj is None:
         return stop_and_go(waypoints, v_max, a_max, dt)

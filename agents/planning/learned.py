@@ -17,7 +17,7 @@ import numpy as np
 
 from agents.planning.errors import PolicyUnavailableError
 from agents.policies.errors import PolicyError
-from agents.policies.load import LoadedPolicy, load_policy, pin_torch_threads, read_policy_config
+from agents.policies.files import LoadedPolicy, read_policy_config
 from motorgen.card import sha256_file
 
 if TYPE_CHECKING:
@@ -48,30 +48,36 @@ class LearnedPlanner:
         self.turntable = policy.turntable
         self._path: Path | None = None
         self._sha256: str | None = None
+        self._torch_threads: int | None = None
         self._lock = threading.Lock()  # one torch forward pass (or the one load) at a time
 
     @classmethod
     def load(cls, path: str | Path, torch_threads: int | None = None) -> LearnedPlanner:
         """Load ``path``; with ``torch_threads``, pin this process's torch threads first (a
         decision is one observation: more threads only wait on each other)."""
+        from agents.policies.load import load_policy, pin_torch_threads  # torch: at first use
+
         if torch_threads is not None:
             pin_torch_threads(torch_threads)
         return cls(load_policy(path))
 
     @classmethod
-    def deferred(cls, path: str | Path, sha256: str | None = None) -> LearnedPlanner:
+    def deferred(
+        cls, path: str | Path, sha256: str | None = None, torch_threads: int | None = None
+    ) -> LearnedPlanner:
         """The planner of ``path`` with its model loaded at the first decision, not now: a
         service worker serves within seconds of starting, and a policy no request names costs
         nothing (0.6 s and ~40 MB each, loaded). The configuration is read now. With ``sha256``
         (the policy lock's hash, checked when the folder was opened), the file is checked
-        again right before it is unpickled: it may have been replaced since.
+        again right before it is unpickled: it may have been replaced since. Torch itself is
+        imported then (with ``torch_threads``, its threads pinned then), not at start.
 
         Raises:
             PolicyError: the configuration is missing or not a policy's.
         """
         path = Path(path)
         planner = cls(read_policy_config(path))
-        planner._path, planner._sha256 = path, sha256
+        planner._path, planner._sha256, planner._torch_threads = path, sha256, torch_threads
         return planner
 
     @property
@@ -96,7 +102,7 @@ class LearnedPlanner:
             if self._sha256 is not None and sha256_file(path) != self._sha256:
                 raise PolicyError(f"{path.name} changed since its hash was checked against "
                                   "the lock: restart to check it again")  # fmt: skip
-            return load_policy(path)
+            return LearnedPlanner.load(path, self._torch_threads).policy
         except (PolicyError, OSError, ValueError) as exc:
             raise PolicyUnavailableError(f"policy {self.name!r} is not available: {exc}") from exc
 

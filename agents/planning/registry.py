@@ -92,6 +92,7 @@ def discover_planners(
     policy_dir: str | Path = POLICY_DIR,
     default: bool | None = None,
     deferred: Mapping[str, str] | None = None,
+    torch_threads: int | None = None,
 ) -> dict[str, NextViewPlanner]:
     """The planners on offer: every planner file of ``policy_dir``, the default shape prior
     (built into the cache when the folder has none and ``default`` is set) and the heuristic.
@@ -105,6 +106,7 @@ def discover_planners(
         deferred: with the folder's checked hashes (file name -> sha256, ``verify_policy_lock``),
             the learned policies' models load at their first decision
             (``LearnedPlanner.deferred``), each checked against its hash again then.
+        torch_threads: torch's intra-op threads, pinned when a learned policy loads.
 
     Returns:
         name -> planner; the heuristic under "heuristic".
@@ -118,7 +120,11 @@ def discover_planners(
         files.append(resolve_planner_file(DEFAULT_POLICY, policy_dir))
     for path in files:
         if deferred is not None and path.suffix.lower() == ".zip":
-            planners[path.stem] = LearnedPlanner.deferred(path, deferred.get(path.name))
+            planners[path.stem] = LearnedPlanner.deferred(
+                path, deferred.get(path.name), torch_threads
+            )
+        elif path.suffix.lower() == ".zip":
+            planners[path.stem] = LearnedPlanner.load(path, torch_threads)
         else:
             planners[path.stem] = load_planner(path)
     return planners

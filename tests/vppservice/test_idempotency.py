@@ -6,11 +6,9 @@ from __future__ import annotations
 
 import os
 import signal
-import subprocess
 import threading
 import time
 from collections.abc import Iterator
-from pathlib import Path
 
 import httpx
 import numpy as np
@@ -127,20 +125,6 @@ def test_two_saves_of_one_redis_session_never_lose_an_update(redis_server, same_
         assert sorted(history) == ["a", "b"] and outcomes == ["added", "added"]
 
 
-def _workers(supervisor: int) -> list[int]:
-    """uvicorn's worker processes (spawned; multiprocessing's resource tracker is not one)."""
-    out = subprocess.run(["pgrep", "-P", str(supervisor)], capture_output=True, text=True,
-                         check=False).stdout  # fmt: skip
-    pids = []
-    for pid in map(int, out.split()):
-        try:
-            if "spawn_main" in Path(f"/proc/{pid}/cmdline").read_text():
-                pids.append(pid)
-        except FileNotFoundError:
-            continue
-    return pids
-
-
 def test_a_worker_killed_during_sessions_loses_no_scan_and_adds_none_twice(
     redis_server, session_load, tmp_path
 ):
@@ -161,13 +145,13 @@ def test_a_worker_killed_during_sessions_loses_no_scan_and_adds_none_twice(
         def kill_at_the_sixth_answer() -> None:
             answered.append(1)
             if len(answered) == 6:
-                killed.append(_workers(service.pid)[0])
+                killed.append(service.worker_pids()[0])
                 os.kill(killed[0], signal.SIGKILL)
 
         run = session_load.run(service.url, sessions=4, scans_each=8,
                                on_answer=kill_at_the_sixth_answer)  # fmt: skip
         t_run = time.monotonic() - t_ready
-        assert killed and killed[0] not in _workers(service.pid)
+        assert killed and killed[0] not in service.worker_pids()
         session_load.check(service.url, run)
     assert len(run.sessions) == 4  # no call raised: 0 requests lost
     # The kill interrupted tries in flight; their retries were answered, each scan added once.
