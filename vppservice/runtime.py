@@ -7,6 +7,7 @@ the pool for its whole duration; concurrent requests use different cells or wait
 
 from __future__ import annotations
 
+import gc
 import logging
 import os
 import subprocess
@@ -391,6 +392,11 @@ class RuntimeLoader:
     def _load(self) -> None:
         try:
             self.runtime = Runtime(self.settings)
+            # What was loaded lives as long as the process: out of the collector's sight, a full
+            # collection no longer walks its ~150,000 objects (55 ms with the GIL held on 2
+            # cores, added to every request in flight: the load's latency tail).
+            gc.collect()
+            gc.freeze()
         except Exception as exc:  # reported by /health; the process stays up to say why
             log.exception("loading the policies and cells failed")
             self.error = f"{type(exc).__name__}: {exc}"

@@ -10,7 +10,21 @@ from scipy.spatial import cKDTree
 
 from agents.planning.shape_prior.config import PriorConfig
 
-__all__ = ["CoarseScreen", "DistanceFields", "Occupancy"]
+__all__ = ["CoarseScreen", "DistanceFields", "Occupancy", "in_grid"]
+
+
+def in_grid(at: np.ndarray, n: np.ndarray) -> np.ndarray:
+    """(...,) bool: which (..., 3) int32 lattice indices lie in [0, n) along every axis.
+
+    One unsigned comparison per axis (a negative index reads as a huge one), not ``np.all`` over
+    a last axis of 3: on the samples of a decision's hypotheses that reduction was ~1 ms of it.
+    """
+    index = np.asarray(at, dtype=np.int32).view(np.uint32)
+    limit = np.asarray(n).astype(np.uint32)
+    inside = index[..., 0] < limit[..., 0]
+    inside &= index[..., 1] < limit[..., 1]
+    inside &= index[..., 2] < limit[..., 2]
+    return inside
 
 
 class DistanceFields(NamedTuple):
@@ -81,7 +95,7 @@ class CoarseScreen:
         lo, n = self.origin
         step = voxel_m * self.stride
         at = np.rint(unturned / step).astype(np.int32) - lo.astype(np.int32)
-        inside = np.all((at >= 0) & (at < n), axis=-1)
+        inside = in_grid(at, n)
         flat = np.where(inside, (at[..., 0] * n[1] + at[..., 1]) * n[2] + at[..., 2], 0)
         values = self.values[:, flat]  # (G, yaws, m)
         values[:, ~inside] = 255
@@ -119,6 +133,6 @@ class Occupancy:
     def covers(self, points: np.ndarray) -> np.ndarray:
         """(S,) bool: which of (S, 3) points lie in a voxel near the cloud."""
         at = np.floor(points * np.float32(1.0 / self.voxel)).astype(np.int32) - self.lo
-        inside = np.all((at >= 0) & (at < self.n), axis=-1)
+        inside = in_grid(at, self.n)
         flat = (at[:, 0] * self.n[1] + at[:, 1]) * self.n[2] + at[:, 2]
         return self.flat[np.where(inside, flat, 0)] & inside

@@ -51,7 +51,7 @@ from agents.env.actions import T_object_camera, View, ViewRanges
 from agents.env.observation import p_object_centre
 from agents.env.placement import Placement
 from agents.planning.shape_prior.config import Hypothesis, PriorConfig
-from agents.planning.shape_prior.fields import CoarseScreen, DistanceFields, Occupancy
+from agents.planning.shape_prior.fields import CoarseScreen, DistanceFields, Occupancy, in_grid
 from agents.planning.shape_prior.files import PriorContents, load_prior, save_prior
 from agents.policies.errors import PolicyError
 from agents.scanner import CameraModel
@@ -251,7 +251,7 @@ class ShapePrior:
         corner = np.floor(at).astype(np.int32)
         frac = at - corner
         n = f.shape[group][:, None, :]
-        inside = np.all((corner >= 0) & (corner < n - 1), axis=-1)
+        inside = in_grid(corner, n - 1)
         np.clip(corner, 0, n - 2, out=corner)
         sx, sy = n[..., 1] * n[..., 2], n[..., 2]
         base = self._offsets[group][:, None] + corner[..., 0] * sx + corner[..., 1] * sy
