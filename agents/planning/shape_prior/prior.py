@@ -34,6 +34,7 @@ for.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import itertools
 import math
@@ -257,11 +258,12 @@ class ShapePrior:
         base = self._offsets[group][:, None] + corner[..., 0] * sx + corner[..., 1] * sy
         base += corner[..., 2]
         fx, fy, fz = frac[..., 0], frac[..., 1], frac[..., 2]
+        gz = 1 - fz
         total = np.zeros(base.shape, dtype=np.float32)
         for dx, wx in ((0, 1 - fx), (1, fx)):
             for dy, wy in ((0, 1 - fy), (1, fy)):
                 at_xy = base + (dx * sx + dy * sy)
-                total += (wx * wy) * ((1 - fz) * f.values[at_xy] + fz * f.values[at_xy + 1])
+                total += (wx * wy) * (gz * f.values[at_xy] + fz * f.values[at_xy + 1])
         total[~inside] = 255.0
         return total * np.float32(self.config.fit_clip_m / 255.0)
 
@@ -309,15 +311,18 @@ class ShapePrior:
         the cloud explains or a taken view sees: each hypothesis' own coverage, the basis of the
         coverage estimate (``agents.inspection``). ``reach``: the cloud's seen-voxel reach
         (default: the prior's ``seen_reach``)."""
-        masks = np.stack([self._turned_masks(hyp) for hyp in hypotheses])  # (K, V, S / 8)
         cloud = np.asarray(points_object, dtype=np.float64).reshape(-1, 3)
-        seen = np.zeros((len(hypotheses), masks.shape[-1]), dtype=np.uint8)
+        index = np.array([hyp.index for hyp in hypotheses])
+        seen = np.zeros((len(hypotheses), self.masks.shape[-1]), dtype=np.uint8)
         if len(cloud):
             reach = self.config.seen_reach if reach is None else reach
             seen = self._cloud_seen(hypotheses, cloud, reach).copy()
-        if len(taken):
-            seen |= np.bitwise_or.reduce(masks[:, list(taken)], axis=1)
-        viewable = np.bitwise_or.reduce(masks, axis=1)
+        if len(taken):  # only the taken views' rows of each hypothesis' turned masks
+            steps = np.array([hyp.steps for hyp in hypotheses])
+            pose, turn = np.divmod(np.asarray(taken), self.n_turns)
+            rows = pose * self.n_turns + (turn + steps[:, None]) % self.n_turns  # (K, taken)
+            seen |= np.bitwise_or.reduce(self.masks[index[:, None], rows], axis=1)
+        viewable = self._viewable[index]
         n_viewable = np.bitwise_count(viewable).sum(axis=-1)
         n_seen = np.bitwise_count(seen & viewable).sum(axis=-1)
         return n_seen / np.maximum(n_viewable, 1)
@@ -362,6 +367,13 @@ class ShapePrior:
                 found = self.points[hyp.index // self.n_sub] @ self._turn[yaw]
                 self._placed[key] = found
         return found
+
+    @functools.cached_property
+    def _viewable(self) -> np.ndarray:
+        """(sets, S / 8) packed: the samples of each rendering that some candidate sees (a
+        table turn only permutes the candidates, so it holds for every turn of a hypothesis);
+        made at the first estimate, not at load (a worker starts without it)."""
+        return np.bitwise_or.reduce(self.masks, axis=1)
 
     def _turned_masks(self, hyp: Hypothesis) -> np.ndarray:
         """(V, S / 8) masks of set ``hyp.index`` turned by ``hyp.steps`` table steps: candidate
