@@ -23,6 +23,7 @@ import numpy as np
 
 from agents.cell import Cell
 from agents.cell.config import DEFAULT_YAML, load_config
+from agents.cell.timing import warm_up
 from agents.env.actions import ViewRanges
 from agents.inspection import (
     Calibration,
@@ -397,6 +398,8 @@ class RuntimeLoader:
             # cores, added to every request in flight: the load's latency tail).
             gc.collect()
             gc.freeze()
+            # toppra (~0.5 s of imports) for the first path that is not a straight line
+            threading.Thread(target=warm_up, name="vpp-warm-up", daemon=True).start()
         except Exception as exc:  # reported by /health; the process stays up to say why
             log.exception("loading the policies and cells failed")
             self.error = f"{type(exc).__name__}: {exc}"

@@ -2,7 +2,8 @@
 
 toppra is imported at the first time-optimal trajectory, not with the cell: toppra 0.6 imports
 matplotlib.pyplot at its own import (~0.5 s of a service worker's ~2 s of imports on 2 cores),
-and a worker starting to replace a killed one serves sooner without it.
+and a worker starting to replace a killed one serves sooner without it. A worker imports it in
+the background once it serves (``warm_up``), so that its first timed path does not pay it.
 """
 
 from __future__ import annotations
@@ -30,6 +31,11 @@ def _toppra() -> ModuleType:
 
     toppra.setup_logging("WARNING")
     return toppra
+
+
+def warm_up() -> None:
+    """Import toppra now (a service worker's background thread, once the worker serves)."""
+    _toppra()
 
 
 def _path_parameter(waypoints: np.ndarray) -> np.ndarray:

@@ -60,3 +60,24 @@ def test_a_worker_builds_its_runtime_without_importing_torch_or_matplotlib():
                          timeout=300, check=False)  # fmt: skip
     assert run.returncode == 0, run.stderr[-3000:]
     assert run.stdout.strip().splitlines()[-1] == "[]"
+
+
+def test_a_loaded_worker_imports_toppra_in_the_background():
+    # its first path that is not a straight line is timed by toppra: the import (0.1-0.5 s)
+    # is paid after the worker serves, not by that request
+    probe = (
+        "import sys, time\n"
+        "from vppservice.runtime import RuntimeLoader\n"
+        "from vppservice.settings import ServiceSettings\n"
+        "loader = RuntimeLoader(ServiceSettings(cells=1))\n"
+        "loader.start()\n"
+        "assert loader.wait(300), loader.error\n"
+        "deadline = time.monotonic() + 60\n"
+        "while 'toppra.algorithm' not in sys.modules and time.monotonic() < deadline:\n"
+        "    time.sleep(0.05)\n"
+        "print('toppra.algorithm' in sys.modules)\n"
+    )
+    run = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                         timeout=400, check=False)  # fmt: skip
+    assert run.returncode == 0, run.stderr[-3000:]
+    assert run.stdout.strip().splitlines()[-1] == "True"
