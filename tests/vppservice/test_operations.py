@@ -136,13 +136,17 @@ def test_livez_and_health_name_the_process_version_commit_and_policy_hashes(clie
 
 
 def test_decisions_run_on_the_pinned_number_of_torch_threads():
-    """Loading the service pins torch's threads for the threads decisions run on, whatever the
-    process had set before. Asked from a fresh thread, as a decision runs on the thread pool: a
-    thread that set its own count earlier (this test's main thread) keeps it under OpenMP."""
+    """Loading a learned policy (at its first decision: a worker starts without torch) pins
+    torch's threads for the threads decisions run on, whatever the process had set before.
+    Asked from a fresh thread, as a decision runs on the thread pool: a thread that set its own
+    count earlier (this test's main thread) keeps it under OpenMP."""
     torch.set_num_threads(2)
     app = create_app(ServiceSettings(cells=1))
-    with TestClient(app), ThreadPoolExecutor(1) as pool:
+    with TestClient(app) as client, ThreadPoolExecutor(1) as pool:
         assert app.state.loader.wait(120.0), app.state.loader.error
+        cloud = [[0.01 * (k % 7), 0.01 * (k % 5), 0.05 + 0.01 * (k % 3)] for k in range(64)]
+        answer = client.post("/next-view", json=_body(points=cloud, policy="ppo_dense_3t1r"))
+        assert answer.status_code in (200, 409), answer.text
         threads = pool.submit(torch.get_num_threads).result()
         assert threads == ServiceSettings().torch_threads == 1
 
