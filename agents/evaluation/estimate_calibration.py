@@ -1,6 +1,8 @@
 """Fit the coverage estimate's calibration on training parts: ``vpp-calibrate-estimate``.
 
-Plays planners on the training split of the returns suite's conditions with the episode running
+Plays planners on the training split of the returns suite's conditions, on parts outside the
+default prior's library (``--skip``: its first parts per condition are the library's, which the
+hypotheses fit far better than any new part), with the episode running
 to ``--max-scans`` whatever the coverage (``end_at_goal=False``), and records after every scan the
 estimate's features (``agents.inspection.CoverageEstimator.features``), the true coverage and the
 cloud's occupied voxels. From them it fits the calibration (``agents.inspection.calibration``) and
@@ -9,7 +11,7 @@ reaches the goal on >= 98 % of the episodes, and ``change_pct``, the largest "ne
 below X %" threshold whose stops are premature on <= 2 % of the episodes (in the spirit of
 MA-SCVP's frontier-change stop). Held-out parts are never played here.
 
-    vpp-calibrate-estimate --parts 6 --out assets/inspection/coverage_calibration.json
+    vpp-calibrate-estimate --parts 12 --out assets/inspection/coverage_calibration.json
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ from agents.env.conditions import CONDITIONS, condition_motors
 from agents.inspection import Calibration, CoverageEstimator
 from agents.inspection.calibration import fit_calibration
 from agents.planning.registry import DEFAULT_POLICY
+from agents.planning.shape_prior.default import PARTS_PER_FOLDER
 from motorgen.export import atomic_write
 
 __all__ = ["collect", "main", "merge_samples", "tune_change_pct", "tune_fixed_n"]
@@ -44,19 +47,23 @@ def collect(
     max_scans: int = 10,
     seed: int = 0,
     env_kwargs: dict[str, Any] | None = None,
+    skip: int = 0,
 ) -> dict[str, np.ndarray]:
-    """Per scan: ``raw``, ``spread``, ``fit_mm``, ``truth``, ``voxels``, ``scan``, ``episode``,
-    ``group`` (the condition), ``agent`` and ``evidence``."""
+    """Per scan: ``raw``, ``spread``, ``fit_mm``, ``size``, ``standing``, ``truth``, ``voxels``,
+    ``scan``, ``episode``, ``group`` (the condition), ``agent`` and ``evidence``; on the parts
+    ``skip`` to ``skip + parts - 1`` of each condition."""
     from agents.env import make_env
     from agents.evaluation.planners import make_planner
 
-    rows: dict[str, list] = {k: [] for k in ("raw", "spread", "fit_mm", "truth", "voxels", "scan",
-                                             "episode", "group", "agent", "evidence")}  # fmt: skip
+    rows: dict[str, list] = {k: [] for k in ("raw", "spread", "fit_mm", "size", "standing",
+                                             "truth", "voxels",
+                                             "scan", "episode", "group", "agent",
+                                             "evidence")}  # fmt: skip
     episode = 0
     artefacts = (env_kwargs or {}).get("artefacts", "none")
     for name in conditions:
         condition = CONDITIONS[name]
-        motors = condition_motors(condition.parts, parts, "train")
+        motors = condition_motors(condition.parts, skip + parts, "train")
         for agent in agents:
             planner = make_planner(agent)
             kwargs = {**(env_kwargs or {}), **planner.env_kwargs()} if hasattr(
@@ -65,7 +72,8 @@ def collect(
                            placement=condition.placement, end_at_goal=False,
                            max_steps=max_scans + 4)  # fmt: skip
             u = env.unwrapped
-            for i in tqdm(range(min(parts, len(u.motors))), desc=f"{name} {agent}", unit="part"):
+            indices = range(skip, min(skip + parts, len(u.motors)))
+            for i in tqdm(indices, desc=f"{name} {agent}", unit="part"):
                 obs, info = env.reset(seed=seed + i, options={"motor_index": i})
                 planner.begin_episode(u, seed + i)
                 done = False
@@ -81,7 +89,9 @@ def collect(
                     cloud = u.cloud()
                     f = estimator.features(cloud, u.scans, u.T_object_scans, u.cell)
                     for key, value in (("raw", f.raw_pct), ("spread", f.spread_pct),
-                                       ("fit_mm", f.fit_mm), ("truth", u.psi),
+                                       ("fit_mm", f.fit_mm), ("size", f.size),
+                                       ("standing", f.standing),
+                                       ("truth", u.psi),
                                        ("voxels", len(cloud)), ("scan", u.scans),
                                        ("episode", episode),
                                        ("group", name if artefacts == "none"
@@ -145,7 +155,10 @@ def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="vpp-calibrate-estimate", description=__doc__.splitlines()[0],
                                 formatter_class=HelpFormatter)  # fmt: skip
     add_version(p)
-    p.add_argument("--parts", type=int, default=6, help="training parts per condition")
+    p.add_argument("--parts", type=int, default=12, help="training parts per condition")
+    p.add_argument("--skip", type=int, default=PARTS_PER_FOLDER,
+                   help="training parts left out at the start of each condition (the default "
+                   "prior's library: its own parts fit better than any new part)")  # fmt: skip
     p.add_argument("--conditions", default=",".join(DEFAULT_CONDITIONS),
                    help="comma-separated returns-suite conditions")  # fmt: skip
     p.add_argument("--agent", action="append", help=f"planners played (repeatable; default: "
@@ -169,8 +182,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     unknown = [c for c in conditions if c not in CONDITIONS]
     if unknown:
         parser.error(f"--conditions: unknown {unknown}; use {list(CONDITIONS)}")
-    if args.parts < 1 or args.max_scans < 2:
-        parser.error("--parts must be >= 1 and --max-scans >= 2")
+    if args.parts < 1 or args.max_scans < 2 or args.skip < 0:
+        parser.error("--parts must be >= 1, --skip >= 0 and --max-scans >= 2")
     check_output_file(parser, "--out", args.out, (".json",))
     estimator = CoverageEstimator.default(calibration=Calibration())  # features only
     if args.from_samples:
@@ -180,7 +193,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             parser.error(f"--from-samples: {exc}")
     else:
         samples = collect(estimator, args.agent or DEFAULT_AGENTS, conditions, args.parts,
-                          args.max_scans, args.seed, {"artefacts": args.artefacts})  # fmt: skip
+                          args.max_scans, args.seed, {"artefacts": args.artefacts},
+                          args.skip)  # fmt: skip
     if args.samples is not None:
         import io
 

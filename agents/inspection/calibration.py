@@ -6,15 +6,22 @@ a scale, not a probability. The calibration, fitted on the training parts' episo
 (``agents.evaluation.estimate_calibration``; never on the held-out parts it is reported on),
 turns it into a value, an interval and a stop bound:
 
-- value = coef . (1, raw, raw^2 / 100, spread, fit, scans) (least squares on every scan's
+- value = coef . (1, raw, raw^2 / 100, spread, fit, scans, size) (least squares on every scan's
   truth; the fit clipped at ``fit_ref_mm``, so a foreign part's bad fit widens the interval
-  instead of moving the value),
-- scale sigma = s0 + s1 x spread (least squares of |residual| on the spread),
+  instead of moving the value; the size, ``coverage.cloud_size``, clipped to the calibration
+  parts' 2-98 % range, so a part larger or smaller than any of them is not extrapolated to),
+- scale sigma = s0 + s1 x spread + s2 x max(0, size_ref - size) + s3 x standing (least squares
+  of |residual|: a part smaller than the calibration parts' median, and a part the hypotheses
+  say stands, are read less surely),
 - interval = value + sigma x the residuals' normalised quantiles (split-conformal: the quantiles
-  of (truth - value) / sigma on the calibration scans),
+  of (truth - value) / sigma on the calibration scans, the widest over the conditions, so that
+  each condition's interval holds its level, not only the pooled one),
 - stop bound = value - stop_k x sigma, stop_k the smallest that keeps premature stops at or
   below the target on every calibration condition (the stop is chosen where the estimate is
   high, so the marginal quantile alone would stop too early),
+- the calibration parts are training parts outside the prior's library
+  (``vpp-calibrate-estimate --skip``): on the library's own parts the hypotheses fit 4 mm, on any
+  other part 6-7 mm, and a calibration on them was too sure of new parts,
 - a part the library explains worse than usual (its best fit beyond ``fit_ref_mm``, the
   calibration parts' median) widens sigma by ``widen_per_mm`` per mm of excess fit: large and
   foreign parts alike, as the fit cannot tell them apart (both 7-12 mm), and the quantiles and
@@ -49,9 +56,11 @@ LEVELS = (0.005, 0.01, 0.02, 0.025, 0.05, 0.1, 0.25, 0.5, 0.75, 0.9, 0.95, 0.975
 class Fit:
     """One evidence's calibration (see the module docstring for each number)."""
 
-    coef: tuple[float, ...] = (0.0, 1.0, 0.0, 0.0, 0.0, 0.0)
+    coef: tuple[float, ...] = (0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     s0: float = 5.0
     s1: float = 1.0
+    s2: float = 0.0
+    s3: float = 0.0
     z: tuple[float, ...] = (-2.6, -2.3, -2.1, -2.0, -1.6, -1.3, -0.7, 0.0, 0.7, 1.3, 1.6, 2.0,
                             2.1, 2.3, 2.6)  # fmt: skip
     stop_k: float = 2.0
@@ -59,20 +68,32 @@ class Fit:
 
 @dataclass(frozen=True)
 class Calibration:
-    """Per evidence (``EVIDENCE``) its ``Fit``; the foreign-part widening; ``record`` says what it
-    was fitted on (and the tuned model-free stops, ``fixed_n`` and ``change_pct``)."""
+    """Per evidence (``EVIDENCE``) its ``Fit``; the foreign-part widening; the calibration parts'
+    sizes (``size_range``: 2-98 %, ``size_ref``: median; ln m^3); ``record`` says what it was
+    fitted on (and the tuned model-free stops, ``fixed_n`` and ``change_pct``). A file written
+    before the size was a regressor (six coefficients) reads as one without it."""
 
     fits: dict[str, Fit] = field(default_factory=lambda: {e: Fit() for e in EVIDENCE})
     levels: tuple[float, ...] = LEVELS
     fit_ref_mm: float = 5.0
     widen_per_mm: float = 1.0
+    size_range: tuple[float, float] = (0.0, 0.0)
+    size_ref: float = 0.0
     record: dict[str, Any] = field(default_factory=dict)
 
+    def clipped_size(self, size: float) -> float:
+        """``size`` within the calibration parts' range (unknown, NaN: their median)."""
+        if not np.isfinite(size):
+            return self.size_ref
+        return float(np.clip(size, *self.size_range))
+
     def value(self, evidence: str, raw_pct: float, spread_pct: float, fit_mm: float,
-              scans: int) -> float:  # fmt: skip
+              scans: int, size: float = float("nan")) -> float:  # fmt: skip
         """The calibrated estimate [%] of the features (clipped to 0..100)."""
-        x = features(raw_pct, spread_pct, min(fit_mm, self.fit_ref_mm), scans)
-        return float(np.clip(np.dot(self.fits[evidence].coef, x), 0.0, 100.0))
+        x = features(raw_pct, spread_pct, min(fit_mm, self.fit_ref_mm), scans,
+                     self.clipped_size(size))  # fmt: skip
+        coef = self.fits[evidence].coef
+        return float(np.clip(np.dot(coef, x[: len(coef)]), 0.0, 100.0))
 
     def quantile(self, evidence: str, p: float) -> float:
         """The normalised residual's quantile at level ``p`` (interpolated, clamped)."""
@@ -83,10 +104,14 @@ class Calibration:
         excess = max(0.0, fit_mm - self.fit_ref_mm) if np.isfinite(fit_mm) else 0.0
         return 1.0 + self.widen_per_mm * excess
 
-    def sigma(self, evidence: str, spread_pct: float, fit_mm: float) -> float:
-        """The estimate's scale [percentage points], widened for a part the library fits badly."""
+    def sigma(self, evidence: str, spread_pct: float, fit_mm: float,
+              size: float = float("nan"), standing: float = 0.0) -> float:  # fmt: skip
+        """The estimate's scale [percentage points]: wider for a part smaller than the
+        calibration parts' median, for a standing part and for a part the library fits badly."""
         fit = self.fits[evidence]
-        return (fit.s0 + fit.s1 * spread_pct) * self.widening(fit_mm)
+        small = max(0.0, self.size_ref - self.clipped_size(size))
+        scale = fit.s0 + fit.s1 * spread_pct + fit.s2 * small + fit.s3 * standing
+        return scale * self.widening(fit_mm)
 
     @classmethod
     def load(cls, path: str | Path | None = None) -> Calibration:
@@ -95,7 +120,8 @@ class Calibration:
         raw = json.loads(Path(path).read_text())
         fits = {e: Fit(**{**f, "z": tuple(f["z"]), "coef": tuple(f["coef"])})
                 for e, f in raw.pop("fits").items()}  # fmt: skip
-        return cls(fits=fits, **{**raw, "levels": tuple(raw["levels"])})
+        sizes = tuple(raw.pop("size_range", (0.0, 0.0)))
+        return cls(fits=fits, **{**raw, "levels": tuple(raw["levels"]), "size_range": sizes})
 
     def save(self, path: Path) -> None:
         atomic_write(path, (json.dumps(asdict(self), indent=1) + "\n").encode())
@@ -113,24 +139,41 @@ def _premature_rate(value, sigma, truth, episode, k: float, goal: float) -> floa
     return premature / max(n, 1) if stops else 0.0
 
 
-def features(raw_pct, spread_pct, fit_mm, scans) -> np.ndarray:
+def features(raw_pct, spread_pct, fit_mm, scans, size) -> np.ndarray:
     """The regressors of the calibrated value (scalars or arrays)."""
     one = np.ones_like(np.asarray(raw_pct, dtype=float))
     return np.stack([one, raw_pct * one, raw_pct**2 / 100.0 * one, spread_pct * one,
-                     fit_mm * one, scans * one])  # fmt: skip
+                     fit_mm * one, scans * one, size * one])  # fmt: skip
+
+
+def _group_quantiles(normalised: np.ndarray, group: np.ndarray) -> np.ndarray:
+    """The normalised residuals' quantiles at ``LEVELS`` that hold for every group: below the
+    median the lowest of the groups' quantiles, above it the highest (each condition's interval
+    covers at least its level on the calibration parts, not only all of them together: pooled,
+    the damaged and mixed parts' 90 % intervals held 82-83 % of their scans)."""
+    levels = np.asarray(LEVELS)
+    pooled = np.quantile(normalised, levels)
+    per = np.array([np.quantile(normalised[group == g], levels) for g in np.unique(group)
+                    if (group == g).sum() >= 20])  # fmt: skip
+    if not len(per):
+        return pooled
+    return np.where(levels < 0.5, np.minimum(pooled, per.min(axis=0)),
+                    np.where(levels > 0.5, np.maximum(pooled, per.max(axis=0)), pooled))
 
 
 def _fit_one(
-    x: np.ndarray, spread: np.ndarray, widen: np.ndarray, truth: np.ndarray,
+    x: np.ndarray, scale: np.ndarray, widen: np.ndarray, truth: np.ndarray,
     episode: np.ndarray, group: np.ndarray, goal_pct: float, premature_target: float,
 ) -> Fit:  # fmt: skip
+    """One evidence's fit; ``scale``: (n, 4) the regressors of sigma (1, spread, small,
+    standing)."""
     coef, *_ = np.linalg.lstsq(x.T, truth, rcond=None)
     value = np.clip(coef @ x, 0.0, 100.0)
     residual = truth - value
-    s1, s0 = np.polyfit(spread, np.abs(residual), 1)
-    s0, s1 = max(float(s0), 0.5), max(float(s1), 0.0)
-    sigma = (s0 + s1 * spread) * widen
-    z = np.quantile(residual / sigma, LEVELS)
+    s, *_ = np.linalg.lstsq(scale, np.abs(residual), rcond=None)
+    s0, s1, s2, s3 = max(float(s[0]), 0.5), *(max(float(v), 0.0) for v in s[1:])
+    sigma = scale @ (s0, s1, s2, s3) * widen
+    z = _group_quantiles(residual / sigma, group)
     stop_k = 0.0
     for k in np.arange(0.0, 8.0, 0.05):
         worst = max(
@@ -140,7 +183,7 @@ def _fit_one(
         stop_k = float(k)
         if worst <= premature_target:
             break
-    return Fit(tuple(float(c) for c in coef), s0, s1, tuple(float(v) for v in z),
+    return Fit(tuple(float(c) for c in coef), s0, s1, s2, s3, tuple(float(v) for v in z),
                round(stop_k, 2))  # fmt: skip
 
 
@@ -157,7 +200,9 @@ def fit_calibration(
     Args:
         samples: equal-length arrays, one entry per scan (scans >= 1): ``raw`` and ``spread``
             [%], ``fit_mm``, ``truth`` [%], ``evidence`` (``EVIDENCE``), ``episode`` (an id per
-            episode, in scan order within it) and ``group`` (its condition).
+            episode, in scan order within it), ``group`` (its condition) and, optionally,
+            ``size`` (``coverage.cloud_size``; without it the size has no part) and
+            ``standing`` (the hypotheses' weight on standing clampings; without it 0).
         goal_pct: the goal the stop bound is tuned for.
         premature_target: the largest premature-stop share allowed on any group.
         widen_per_mm: sigma's growth per mm of fit beyond ``fit_ref_quantile`` of the
@@ -171,14 +216,25 @@ def fit_calibration(
     episode, group = np.asarray(samples["episode"]), np.asarray(samples["group"])
     evidence = np.asarray(samples["evidence"])
     fit_ref_mm = float(np.quantile(fit_mm[np.isfinite(fit_mm)], fit_ref_quantile))
-    x = features(raw, spread, np.minimum(fit_mm, fit_ref_mm), scans)
+    size = np.asarray(samples.get("size", np.full(len(raw), np.nan)), dtype=float)
+    known = size[np.isfinite(size)]
+    size_range, size_ref = (0.0, 0.0), 0.0
+    if len(known) >= 10:
+        lo, ref, hi = np.quantile(known, [0.02, 0.5, 0.98])
+        size_range, size_ref = (float(lo), float(hi)), float(ref)
+    size = np.clip(np.where(np.isfinite(size), size, size_ref), *size_range)
+    x = features(raw, spread, np.minimum(fit_mm, fit_ref_mm), scans, size)
+    standing = np.asarray(samples.get("standing", np.zeros(len(raw))), dtype=float)
+    scale = np.stack([np.ones_like(spread), spread, np.maximum(0.0, size_ref - size), standing],
+                     axis=1)  # fmt: skip
     widen = 1.0 + widen_per_mm * np.maximum(0.0, fit_mm - fit_ref_mm)
     fits = {}
     for name in EVIDENCE:
         at = evidence == name
         if at.sum() < 10:
             raise ValueError(f"{int(at.sum())} calibration scans of evidence {name!r}: need >= 10")
-        fits[name] = _fit_one(x[:, at], spread[at], widen[at], truth[at], episode[at], group[at],
+        fits[name] = _fit_one(x[:, at], scale[at], widen[at], truth[at], episode[at], group[at],
                               goal_pct, premature_target)  # fmt: skip
     return Calibration(fits=fits, levels=LEVELS, fit_ref_mm=fit_ref_mm,
-                       widen_per_mm=widen_per_mm, record=dict(record or {}))  # fmt: skip
+                       widen_per_mm=widen_per_mm, size_range=size_range, size_ref=size_ref,
+                       record=dict(record or {}))  # fmt: skip

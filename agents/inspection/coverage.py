@@ -25,7 +25,9 @@ if TYPE_CHECKING:
     from agents.cell import Cell
     from agents.planning.shape_prior import ShapePrior
 
-__all__ = ["CLOUD_REACH", "CoverageEstimate", "CoverageEstimator", "EstimateFeatures"]
+__all__ = [
+    "CLOUD_REACH", "CoverageEstimate", "CoverageEstimator", "EstimateFeatures", "cloud_size",
+]
 
 # seen-voxel reach of the cloud-only evidence: 2 voxels (6-9 mm at 3 mm voxels) halves the bias of
 # the prior's own 1 (its hypotheses lie 3-5 mm off a part they explain), measured on training parts
@@ -36,14 +38,38 @@ TUNED_CONFIDENCE = 0.98
 
 class EstimateFeatures(NamedTuple):
     """What the hypotheses say of a cloud: the raw estimate [%], its spread over the hypotheses
-    [percentage points], the best hypothesis' fit [mm] (NaN with no cloud), the scans and what
-    the raw estimate rests on (``agents.inspection.calibration.EVIDENCE``)."""
+    [percentage points], the best hypothesis' fit [mm] (NaN with no cloud), the scans, what the
+    raw estimate rests on (``agents.inspection.calibration.EVIDENCE``), the cloud's size
+    (``cloud_size``; NaN: unknown) and the hypotheses' weight on a standing clamping (0-1: a
+    standing part is read less surely, its hidden bore and ends vary most between parts)."""
 
     raw_pct: float
     spread_pct: float
     fit_mm: float
     scans: int
     evidence: str = "views"
+    size: float = float("nan")
+    standing: float = 0.0
+
+
+def cloud_size(points: np.ndarray) -> float:
+    """ln of the volume [m^3] of the cloud's box along its principal axes (of its nearest 95 %),
+    each side the 2-98 % range of the points (a stray or flying point does not widen it), at
+    least 1 mm.
+
+    The raw estimate's bias follows the part's size: the library's neighbours of a part smaller
+    than its own parts hold surface the part lacks, and the estimate reads high (measured on
+    training parts outside the library: docs/results.md); the calibration corrects by it. NaN
+    with fewer than 4 points."""
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    if len(pts) < 4:
+        return float("nan")
+    centred = pts - np.median(pts, axis=0)
+    distance = np.linalg.norm(centred, axis=1)
+    inner = centred[distance <= np.percentile(distance, 95.0)]  # strays would turn the axes
+    _, axes = np.linalg.eigh(inner.T @ inner)
+    lo, hi = np.percentile(centred @ axes, [2.0, 98.0], axis=0)
+    return float(np.log(np.maximum(hi - lo, 1e-3)).sum())
 
 
 class CoverageEstimate(NamedTuple):
@@ -135,7 +161,9 @@ class CoverageEstimator:
         w = w / w.sum()
         raw = float(w @ own)
         spread = float(np.sqrt(w @ (own - raw) ** 2))
-        return EstimateFeatures(raw, spread, 1e3 * hypotheses[0].fit_m, scans, evidence)
+        standing = float(w @ [self.prior.pose_of(h) == "standing" for h in hypotheses])
+        return EstimateFeatures(raw, spread, 1e3 * hypotheses[0].fit_m, scans, evidence,
+                                cloud_size(cloud), standing)  # fmt: skip
 
     def from_features(self, f: EstimateFeatures) -> CoverageEstimate:
         """The calibrated estimate of the features."""
@@ -143,8 +171,8 @@ class CoverageEstimator:
         if f.scans < 1 or not np.isfinite(f.fit_mm):
             return CoverageEstimate(0.0, 0.0, 0.0, 0.0, f.scans, True, f.fit_mm, f.evidence)
         fit = c.fits[f.evidence]
-        value = c.value(f.evidence, f.raw_pct, f.spread_pct, f.fit_mm, f.scans)
-        sigma = c.sigma(f.evidence, f.spread_pct, f.fit_mm)
+        value = c.value(f.evidence, f.raw_pct, f.spread_pct, f.fit_mm, f.scans, f.size)
+        sigma = c.sigma(f.evidence, f.spread_pct, f.fit_mm, f.size, f.standing)
         alpha = (1.0 - self.stop.interval) / 2.0
         low = float(np.clip(value + c.quantile(f.evidence, alpha) * sigma, 0.0, 100.0))
         high = float(np.clip(value + c.quantile(f.evidence, 1.0 - alpha) * sigma, 0.0, 100.0))

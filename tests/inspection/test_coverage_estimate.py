@@ -9,7 +9,8 @@ from agents.env import make_env
 from agents.env.actions import View
 from agents.evaluation.planners import make_planner
 from agents.inspection import Calibration, CoverageEstimator, StopConfig, stop_decision
-from agents.inspection.calibration import fit_calibration
+from agents.inspection.calibration import Fit, fit_calibration
+from agents.inspection.coverage import cloud_size
 
 
 @pytest.fixture(scope="module")
@@ -128,3 +129,69 @@ def test_the_shipped_calibration_loads_and_names_what_it_was_fitted_on():
     c = Calibration.load()
     assert c.record["episodes"] >= 50 and "vpp-calibrate-estimate" in c.record["command"]
     assert 1 <= c.record["fixed_n"] <= 10 and c.record["change_pct"] > 0.0
+
+
+def test_the_cloud_size_is_its_box_volume_along_its_own_axes_whatever_strays_and_turns():
+    rng = np.random.default_rng(1)
+    box = rng.uniform(0.0, 1.0, (4000, 3)) * [0.20, 0.12, 0.08]
+    expected = np.log(0.96**3 * 0.20 * 0.12 * 0.08)  # the 2-98 % range of a uniform side
+    assert cloud_size(box) == pytest.approx(expected, abs=0.05)
+    c, s = np.cos(0.7), np.sin(0.7)
+    turned = box @ np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]).T + [0.3, -0.2, 0.1]
+    assert cloud_size(turned) == pytest.approx(cloud_size(box), abs=0.02)
+    strays = np.vstack([box, rng.uniform(-2.0, 2.0, (20, 3))])  # flying pixels: 0.5 %
+    assert cloud_size(strays) == pytest.approx(cloud_size(box), abs=0.1)
+    assert cloud_size(box * 0.8) == pytest.approx(cloud_size(box) + 3 * np.log(0.8), abs=0.02)
+    flat = box * [1.0, 1.0, 0.0]  # no thickness: at least 1 mm, not -inf
+    assert np.isfinite(cloud_size(flat)) and np.isnan(cloud_size(box[:3]))
+
+
+def test_the_calibration_corrects_a_size_bias_and_is_less_sure_of_small_and_standing_parts():
+    rng = np.random.default_rng(0)
+    rows = {k: [] for k in ("raw", "spread", "fit_mm", "size", "standing", "truth", "episode",
+                            "group", "scan", "evidence")}  # fmt: skip
+    for e in range(400):
+        size = rng.uniform(-7.5, -6.0)  # ln m^3: parts of 0.55 to 2.5 litres of box
+        standing = float(e % 5 == 0)
+        truth = np.minimum(100.0, np.cumsum(rng.uniform(5, 30, 10)))
+        spread = rng.uniform(0.5, 3.0, 10)
+        noise = 0.5 + 2.0 * max(0.0, -6.75 - size) + 1.5 * standing  # less sure of these
+        raw = truth - 2.0 * (size + 6.75) + rng.normal(0.0, noise, 10)  # small parts read high
+        for k in range(10):
+            for key, value in (("raw", raw[k]), ("spread", spread[k]), ("fit_mm", 3.0),
+                               ("size", size), ("standing", standing), ("truth", truth[k]),
+                               ("episode", e),
+                               ("group", e % 4), ("scan", k + 1),
+                               ("evidence", ("views", "cloud")[e % 2])):  # fmt: skip
+                rows[key].append(value)
+    c = fit_calibration({k: np.asarray(v) for k, v in rows.items()}, premature_target=0.02)
+    assert c.size_range[0] < c.size_ref < c.size_range[1]
+    for size in (-7.3, -6.75, -6.2):  # the bias undone on every size
+        assert c.value("views", 80.0, 1.0, 3.0, 5, size) == pytest.approx(
+            80.0 + 2.0 * (size + 6.75), abs=1.0)
+    assert c.fits["views"].s2 > 0.5 and c.fits["views"].s3 > 0.5
+    assert c.sigma("views", 1.0, 3.0, -7.3) > 1.5 * c.sigma("views", 1.0, 3.0, -6.2)
+    assert c.sigma("views", 1.0, 3.0, -6.2, 1.0) > 1.5 * c.sigma("views", 1.0, 3.0, -6.2, 0.0)
+    # beyond the calibration parts' sizes nothing is extrapolated; unknown size: their median
+    assert c.value("views", 80.0, 1.0, 3.0, 5, -20.0) == c.value("views", 80.0, 1.0, 3.0, 5,
+                                                                 c.size_range[0])  # fmt: skip
+    assert c.value("views", 80.0, 1.0, 3.0, 5) == c.value("views", 80.0, 1.0, 3.0, 5, c.size_ref)
+
+
+def test_a_calibration_written_before_the_size_reads_as_one_without_it(tmp_path):
+    old = Calibration(fits={"views": Fit(coef=(1.0, 1.0, 0.0, 0.0, 0.0, 0.0)),
+                            "cloud": Fit(coef=(2.0, 1.0, 0.0, 0.0, 0.0, 0.0))})  # fmt: skip
+    old.save(tmp_path / "old.json")
+    text = (tmp_path / "old.json").read_text()
+    import json
+
+    raw = json.loads(text)
+    for name in ("size_range", "size_ref"):
+        raw.pop(name)
+    for fit in raw["fits"].values():
+        fit.pop("s2")
+        fit.pop("s3")
+    (tmp_path / "old.json").write_text(json.dumps(raw))
+    c = Calibration.load(tmp_path / "old.json")
+    assert c.value("views", 50.0, 1.0, 3.0, 4, -6.5) == pytest.approx(51.0)
+    assert c.sigma("views", 1.0, 3.0, -9.0, 1.0) == c.sigma("views", 1.0, 3.0)

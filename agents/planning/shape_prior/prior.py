@@ -355,6 +355,10 @@ class ShapePrior:
         self._last_occupancy = (key, near)
         return near
 
+    def pose_of(self, hyp: Hypothesis) -> str:
+        """The clamping pose of ``hyp``'s rendering (``PriorConfig.poses``: "side", "standing")."""
+        return self.sets[hyp.index][1]
+
     def placed(self, hyp: Hypothesis) -> np.ndarray:
         """(S, 3) the samples of ``hyp`` as it lies (its part-and-pose turned by its yaw)."""
         yaw = (hyp.index % self.n_sub) + self.n_sub * hyp.steps
