@@ -46,6 +46,14 @@ def test_a_worker_killed_while_its_ping_is_unanswered_is_replaced_within_seconds
     assert t_started < timeout_s / 3
 
 
+def _last_line_of(probe: str) -> str:
+    """Run ``probe`` in a fresh interpreter (nothing imported yet) and return its last line."""
+    run = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                         timeout=400, check=False)  # fmt: skip
+    assert run.returncode == 0, run.stderr[-3000:]
+    return run.stdout.strip().splitlines()[-1]
+
+
 def test_a_worker_builds_its_runtime_without_importing_torch_or_matplotlib():
     probe = (
         "import sys\n"
@@ -56,10 +64,7 @@ def test_a_worker_builds_its_runtime_without_importing_torch_or_matplotlib():
         "assert 'shape_prior' in runtime.policies and len(runtime.policies) > 2\n"
         "print(sorted({'torch', 'stable_baselines3', 'matplotlib', 'toppra'} & set(sys.modules)))\n"
     )
-    run = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
-                         timeout=300, check=False)  # fmt: skip
-    assert run.returncode == 0, run.stderr[-3000:]
-    assert run.stdout.strip().splitlines()[-1] == "[]"
+    assert _last_line_of(probe) == "[]"
 
 
 def test_a_loaded_worker_imports_toppra_in_the_background():
@@ -77,7 +82,4 @@ def test_a_loaded_worker_imports_toppra_in_the_background():
         "    time.sleep(0.05)\n"
         "print('toppra.algorithm' in sys.modules)\n"
     )
-    run = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
-                         timeout=400, check=False)  # fmt: skip
-    assert run.returncode == 0, run.stderr[-3000:]
-    assert run.stdout.strip().splitlines()[-1] == "True"
+    assert _last_line_of(probe) == "True"
