@@ -20,6 +20,7 @@ import io
 import json
 import sys
 from collections.abc import Iterator, Sequence
+from contextlib import ExitStack
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +28,7 @@ import numpy as np
 from tqdm import tqdm
 
 from agents.common.cli_checks import HelpFormatter, add_version, check_output_file, command_args
+from agents.common.process_pool import torch_safe_pool
 from agents.env.conditions import CONDITIONS
 from agents.evaluation.condition_metrics import tag_scores
 from agents.inspection.condition_model import (
@@ -57,11 +59,35 @@ def _episodes(folder: Path) -> list[Path]:
     return sorted(Path(folder).glob("*.npz"))
 
 
-def episode_features(folder: Path, estimator: Any | None = None) -> Iterator[dict[str, Any]]:
+_WORKER_ESTIMATOR: Any = None
+
+
+def _evidence_row(path: Path) -> dict[str, Any]:
+    """One episode's cache row, in a pool's worker (its own estimator, built once per worker)."""
+    global _WORKER_ESTIMATOR
+    if _WORKER_ESTIMATOR is None:
+        from agents.inspection import ConditionEstimator
+
+        _WORKER_ESTIMATOR = ConditionEstimator.default(model=ConditionModel({}))
+    return _row(path, _WORKER_ESTIMATOR)
+
+
+def _row(path: Path, estimator: Any) -> dict[str, Any]:
+    from agents.inspection.condition import EVIDENCE_VERSION
+
+    with np.load(path, allow_pickle=False) as z:
+        meta = json.loads(str(z["meta"]))
+        _, values = estimator.evidence(z["cloud"], list(z["T"]))
+    return {"episode": path.name, "version": EVIDENCE_VERSION, "meta": meta, "values": values}
+
+
+def episode_features(
+    folder: Path, estimator: Any | None = None, jobs: int = 1
+) -> Iterator[dict[str, Any]]:
     """Per episode of ``folder``: its ``meta`` (truth) and ``values`` (the evidence features),
     computed once and kept in the folder's ``features.jsonl`` (a line per episode, appended as
-    each is done, so an interrupted run resumes)."""
-    from agents.inspection import ConditionEstimator
+    each is done, so an interrupted run resumes); ``jobs`` processes compute them (each
+    episode's evidence is independent of the others', so the rows are the same)."""
     from agents.inspection.condition import EVIDENCE_VERSION
 
     cache = Path(folder) / FEATURES_FILE
@@ -75,17 +101,20 @@ def episode_features(folder: Path, estimator: Any | None = None) -> Iterator[dic
     files = _episodes(folder)
     todo = [f for f in files if f.name not in done]
     if todo:  # the evidence needs no fitted model (it is what a model is fitted on)
-        estimator = estimator or ConditionEstimator.default(model=ConditionModel({}))
-        with cache.open("a") as fh:
-            for f in tqdm(todo, desc="condition evidence", unit="episode", file=sys.stderr):
-                with np.load(f, allow_pickle=False) as z:
-                    meta = json.loads(str(z["meta"]))
-                    _, values = estimator.evidence(z["cloud"], list(z["T"]))
-                row = {"episode": f.name, "version": EVIDENCE_VERSION, "meta": meta,
-                       "values": values}  # fmt: skip
+        with cache.open("a") as fh, ExitStack() as stack:
+            if jobs > 1:
+                pool = stack.enter_context(torch_safe_pool(jobs))
+                rows = pool.map(_evidence_row, todo, chunksize=4)
+            else:
+                from agents.inspection import ConditionEstimator
+
+                estimator = estimator or ConditionEstimator.default(model=ConditionModel({}))
+                rows = (_row(f, estimator) for f in todo)
+            for row in tqdm(rows, total=len(todo), desc="condition evidence", unit="episode",
+                            file=sys.stderr):  # fmt: skip
                 fh.write(json.dumps(row) + "\n")
                 fh.flush()
-                done[f.name] = row
+                done[row["episode"]] = row
     return (done[f.name] for f in files)
 
 
@@ -176,6 +205,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="a folder of collected held-out episodes (repeatable)")  # fmt: skip
     s.add_argument("--model", type=Path, default=None, help="default: the shipped model")
     s.add_argument("--out", type=Path, required=True, help="the scores' .json")
+    for sub_parser in (f, s):
+        sub_parser.add_argument("--jobs", type=int, default=1,
+                                help="processes computing the episodes' evidence")  # fmt: skip
     s.add_argument(
         "--picture",
         type=Path,
@@ -185,12 +217,16 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def _folders(parser: argparse.ArgumentParser, folders: Sequence[Path]) -> list[dict[str, Any]]:
+def _folders(
+    parser: argparse.ArgumentParser, folders: Sequence[Path], jobs: int
+) -> list[dict[str, Any]]:
+    if jobs < 1:
+        parser.error(f"--jobs {jobs} must be >= 1")
     rows = []
     for folder in folders:
         if not _episodes(folder):
             parser.error(f"--episodes {folder}: no collected episode (.npz) there")
-        rows.extend(episode_features(folder))
+        rows.extend(episode_features(folder, jobs=jobs))
     return rows
 
 
@@ -214,7 +250,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"vpp-fit-condition: {len(_episodes(args.out))} episodes in {args.out}")
         return 0
     check_output_file(parser, "--out", args.out, (".json",))
-    rows = _folders(parser, args.episodes)
+    rows = _folders(parser, args.episodes, args.jobs)
     if args.command == "fit":
         if args.precision is not None and not 0.5 <= args.precision < 1.0:
             parser.error(f"--precision {args.precision} must be in [0.5, 1)")

@@ -49,7 +49,7 @@ __all__ = [
 
 STATES = ("present", "missing", "damaged", "unseen")
 # the evidence's features change with this number: a model is fitted on one version's features
-EVIDENCE_VERSION = 5
+EVIDENCE_VERSION = 7
 # which tags make a component missing or damaged
 _MISSING = {c: f"missing:{c}" for c in ("solenoid", "pinion", "terminals", "through_bolts", "ear")}
 _DAMAGED = {"flange": ("broken:flange",), "ear": ("broken:ear",), "nose": ("broken:nose",),
@@ -152,7 +152,8 @@ def evidence_features(
 ) -> dict[str, float]:
     """The named features the condition model reads (``condition_model.TAG_FEATURES``): per
     component, the evidence of the aligned reference that explains it best; per attachment
-    zone, the largest and the total unexplained material that no aligned reference explains."""
+    zone, the largest and the total unexplained material that no aligned reference explains, and
+    how far out it stands."""
     values: dict[str, float] = {"residual_mm": 1e3 * per_reference[0][0].residual_m}
     by_component: dict[str, list[ComponentEvidence]] = {name: [] for name in COMPONENTS}
     for _, evidence, _ in per_reference:
@@ -167,7 +168,8 @@ def evidence_features(
                        f"{name}.far": best.explained_far, f"{name}.sunk_mm": best.sunk_mm,
                        f"{name}.distal_near": max(e.distal_near for e in found),
                        f"{name}.distal_sunk_mm": min(e.distal_sunk_mm for e in found),
-                       f"{name}.shift_mm": best.shift_mm})  # fmt: skip
+                       f"{name}.shift_mm": best.shift_mm,
+                       f"{name}.reach_mm": max(e.reach_mm for e in found)})  # fmt: skip
     for name in ("flange", "nose"):  # a gap every aligned reference's surface shows
         values[f"{name}.sector_gap"] = min((e.sector_gap for e in by_component[name]), default=0.0)
     for name in ("housing", "solenoid"):  # a pit every aligned reference's surface shows
@@ -178,14 +180,17 @@ def evidence_features(
     for zone, components in _ZONES.items():
         per_ref = []
         for _, _, unexplained in per_reference:
-            sizes = [
-                u.points
+            mine = [
+                u
                 for u in unexplained
                 if u.at_component in components and u.points >= _MIN_CLUSTER_POINTS
             ]
-            per_ref.append((max(sizes, default=0), sum(sizes)))
-        values[f"unexplained.{zone}_max"] = float(min(m for m, _ in per_ref))
-        values[f"unexplained.{zone}_sum"] = float(min(s for _, s in per_ref))
+            per_ref.append((max((u.points for u in mine), default=0),
+                            sum(u.points for u in mine),
+                            max((u.out_mm for u in mine), default=0.0)))  # fmt: skip
+        values[f"unexplained.{zone}_max"] = float(min(m for m, _, _ in per_ref))
+        values[f"unexplained.{zone}_sum"] = float(min(s for _, s, _ in per_ref))
+        values[f"unexplained.{zone}_out_mm"] = float(min(o for _, _, o in per_ref))
     return values
 
 

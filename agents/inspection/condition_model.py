@@ -35,7 +35,7 @@ __all__ = [
 ]
 
 COMPONENT_FEATURES = ("looked", "near", "far", "sunk_mm", "distal_near", "distal_sunk_mm",
-                      "shift_mm")  # fmt: skip
+                      "shift_mm", "reach_mm")  # fmt: skip
 
 
 def _of(component: str) -> tuple[str, ...]:
@@ -67,8 +67,10 @@ TAG_FEATURES: dict[str, tuple[str, ...]] = {
     "broken:nose": (*_of("nose"), "nose.sector_gap", *_GLOBAL),
     "dent": (*_PITS, *_of("housing"), *_of("solenoid"), *_GLOBAL),
     "gouge": (*_PITS, *_of("housing"), *_of("solenoid"), *_GLOBAL),
-    "attachment:bracket": ("unexplained.rear_max", "unexplained.rear_sum", *_GLOBAL),
-    "attachment:cable": ("unexplained.terminal_max", "unexplained.terminal_sum", *_GLOBAL),
+    "attachment:bracket": ("unexplained.rear_max", "unexplained.rear_sum",
+                           "unexplained.rear_out_mm", *_GLOBAL),
+    "attachment:cable": ("unexplained.terminal_max", "unexplained.terminal_sum",
+                         "unexplained.terminal_out_mm", *_GLOBAL),
 }
 
 

@@ -21,12 +21,15 @@ a few millimetres further back than the reference), and then, per component:
   in the emptiest 30-degree sector about the motor's axis than in the median one (a segment
   broken off, a chip out of the lip, leave one sector empty; a reference a little off leaves
   all alike);
+- ``reach_mm``: how far from every other component the explained samples reach (a snapped
+  ear's stump still stands a few millimetres off the yoke, a missing ear leaves nothing there
+  that the yoke's own points do not explain);
 - ``shift_mm``: how far the component had to be nudged (the terminals start from the solenoid's
-  nudge: they sit on its cap).
+  nudge: they sit on its cap; the bolt heads from the end cap's, which slides along the axis).
 
 And of the cloud: the points no reference surface explains (more than 6 mm from it), in
-connected clusters, each with its size, its centre and the component it lies at (an attachment
-is material the family does not have).
+connected clusters, each with its size, its centre, the component it hangs from and how far it
+stands out (an attachment is material the family does not have).
 """
 
 from __future__ import annotations
@@ -82,25 +85,35 @@ class ComponentEvidence(NamedTuple):
     distal_sunk_mm: float
     shift_mm: float
     centre_object_m: tuple[float, float, float]
+    reach_mm: float = 0.0
     pit_mm: float = 0.0
     pit_points: int = 0
     sector_gap: float = 0.0
 
 
 class Unexplained(NamedTuple):
-    """A cluster of scanned points the aligned reference does not explain."""
+    """A cluster of scanned points the aligned reference does not explain: its size, where it
+    is, the component it hangs from (that of the reference surface nearest its closest points:
+    a cable stub leaves a terminal, a bracket a bolt head, however far they then reach) and how
+    far it stands out from the reference (90th percentile of its points' distances: a member's
+    solenoid a few millimetres longer than the reference's stands out a few millimetres, a
+    cable stub or a bracket's leg tens)."""
 
     points: int
     centre_object_m: tuple[float, float, float]
     extent_mm: float
     at_component: str
+    out_mm: float = 0.0
 
 
 # a component mounted on another starts its nudge from its carrier's
-_CARRIED_BY = {"terminals": "solenoid", "pinion": "nose"}
+_CARRIED_BY = {"terminals": "solenoid", "pinion": "nose", "through_bolts": "end_cap"}
 # bolt heads stand a few millimetres proud of the end cap's face, across the motor's axis:
 # nudged along the axis, a missing one's samples would slide onto that face and look explained
 _ACROSS_AXIS = ("through_bolts",)
+# the end cap is the body the alignment fits, but a member's end cap may end a few millimetres
+# before or after the reference's (its length is a parameter): it slides along the axis only
+_ALONG_AXIS = ("end_cap",)
 
 
 def _nudge(
@@ -109,10 +122,11 @@ def _nudge(
     limit_m: float,
     fixed_axis: np.ndarray | None = None,
     steps: int = 4,
+    only_axis: np.ndarray | None = None,
 ) -> np.ndarray:
     """The translation (<= ``limit_m``) that moves ``samples`` onto the cloud: the median of
     their offsets to their nearest scanned points within reach, a few times; none along
-    ``fixed_axis`` (a unit vector) when given."""
+    ``fixed_axis`` (a unit vector) when given, only along ``only_axis`` when that is."""
     shift = np.zeros(3)
     for _ in range(steps):
         d, j = tree.query(samples + shift, distance_upper_bound=2.0 * limit_m)
@@ -122,6 +136,8 @@ def _nudge(
         step = np.median(tree.data[j[ok]] - (samples[ok] + shift), axis=0)
         if fixed_axis is not None:
             step -= (step @ fixed_axis) * fixed_axis
+        if only_axis is not None:
+            step = (step @ only_axis) * only_axis
         shift = shift + step
         norm = np.linalg.norm(shift)
         if norm > limit_m:
@@ -182,9 +198,10 @@ def component_evidence(
             continue
         at = idx[looked[idx]]
         shift = shifts.get(_CARRIED_BY.get(name, ""), np.zeros(3))
-        if name not in ("housing", "end_cap") and len(at) >= 5:  # the body the alignment fits
+        if name != "housing" and len(at) >= 5:  # the yoke is the body the alignment fits
             fixed = axis if name in _ACROSS_AXIS else None
-            shift = shift + _nudge(points[at] + shift, tree, config.nudge_m, fixed)
+            only = axis if name in _ALONG_AXIS else None
+            shift = shift + _nudge(points[at] + shift, tree, config.nudge_m, fixed, only_axis=only)
         shifts[name] = shift
         placed[idx] = points[idx] + shift
         d, j = tree.query(placed[at]) if len(at) else (np.empty(0), np.empty(0, dtype=int))
@@ -195,6 +212,7 @@ def component_evidence(
         if not distal.any():
             distal = np.ones(len(at), dtype=bool)
         sunk_distal = -offsets[distal[close]] if close.any() else np.empty(0)
+        explained = reference.other_distance[at][d <= config.near_m]
         out.append(
             ComponentEvidence(
                 component=name,
@@ -207,6 +225,7 @@ def component_evidence(
                 distal_sunk_mm=float(1e3 * np.median(sunk_distal)) if len(sunk_distal) else 0.0,
                 shift_mm=float(1e3 * np.linalg.norm(shift)),
                 sector_gap=gap,
+                reach_mm=float(1e3 * explained.max()) if len(explained) else 0.0,
                 centre_object_m=tuple(float(v) for v in placed[idx].mean(0)),
             )
         )
@@ -265,6 +284,10 @@ def _with_pits(
     return out
 
 
+# a cluster hangs from the component nearest its this many closest points
+_ROOT_POINTS = 5
+
+
 def _unexplained(
     cloud: np.ndarray,
     nearest: tuple[np.ndarray, np.ndarray],
@@ -280,10 +303,13 @@ def _unexplained(
     found = []
     for k in range(n):
         members = np.flatnonzero(which == k)
-        near_labels = labels[j[far[members]]]
+        dist = d[far[members]]
+        root = members[np.argsort(dist, kind="stable")[:_ROOT_POINTS]]
+        near_labels = labels[j[far[root]]]
         at = LABELS[int(np.bincount(near_labels, minlength=len(LABELS)).argmax())]
         c = pts[members]
         extent_mm = float(1e3 * np.linalg.norm(c.max(0) - c.min(0)))
         centre = tuple(float(v) for v in c.mean(0))
-        found.append(Unexplained(len(members), centre, extent_mm, at))
+        out_mm = float(1e3 * np.percentile(dist, 90))
+        found.append(Unexplained(len(members), centre, extent_mm, at, out_mm))
     return sorted(found, key=lambda u: -u.points)

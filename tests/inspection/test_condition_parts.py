@@ -85,3 +85,24 @@ def test_the_model_file_round_trips_and_a_bad_one_is_refused(tmp_path):
     (tmp_path / "bad.json").write_text(json.dumps({"tags": {"x": {"features": 1}}}))
     with pytest.raises(ValueError, match="not a condition model"):
         ConditionModel.load(tmp_path / "bad.json")
+
+
+def test_a_nudge_along_the_axis_only_follows_an_end_cap_set_further_back():
+    """The end cap slides along the motor's axis only: a member whose end cap ends 5 mm further
+    back is followed by 5 mm along the axis, and a sideways offset of the cloud is not taken (it
+    is the alignment's to fit); without the restriction the nudge takes both."""
+    from scipy.spatial import cKDTree
+
+    from agents.inspection.evidence import _nudge
+
+    rng = np.random.default_rng(3)
+    disc = rng.uniform(-0.02, 0.02, size=(400, 3)) * np.array([0.1, 1.0, 1.0])  # a 4 mm slab
+    axis = np.array([1.0, 0.0, 0.0])
+    offset = np.array([-0.005, 0.002, 0.0])  # 5 mm back along the axis, 2 mm sideways
+    tree = cKDTree(disc + offset)
+    along = _nudge(disc, tree, 0.008, only_axis=axis)
+    assert along[0] == pytest.approx(-0.005, abs=5e-4)
+    assert np.allclose(along[1:], 0.0, atol=1e-12)
+    free = _nudge(disc, tree, 0.008)
+    assert free[1] == pytest.approx(0.002, abs=5e-4)
+
