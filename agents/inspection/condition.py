@@ -54,6 +54,9 @@ EVIDENCE_VERSION = 7
 _MISSING = {c: f"missing:{c}" for c in ("solenoid", "pinion", "terminals", "through_bolts", "ear")}
 _DAMAGED = {"flange": ("broken:flange",), "ear": ("broken:ear",), "nose": ("broken:nose",),
             "housing": ("dent", "gouge")}  # fmt: skip
+# a component that sits on another and goes with it (``motorgen.conditions``: a missing
+# solenoid takes its terminals with it)
+_CARRIED_BY = {"terminals": "solenoid"}
 # where unexplained material counts towards which attachment: a cable stub hangs from a main
 # terminal, a bracket is strapped across the end cap under a through-bolt head
 _ZONES = {"terminal": ("terminals", "solenoid"),
@@ -302,7 +305,8 @@ def decide_states(
 ) -> tuple[list[str], dict[str, tuple[str, float]], dict[str, float]]:
     """The tags said, each component's (state, confidence) and every tag's probability, from
     the evidence features: a component looked at too little is ``unseen`` and none of its tags
-    is said; otherwise ``missing`` over ``damaged`` over ``present``. From an unreliable fit
+    is said; otherwise ``missing`` over ``damaged`` over ``present``; the terminals are
+    ``missing`` with the solenoid they sit on. From an unreliable fit
     (``ConditionModel.reliable``) nothing is said and every component is ``unseen``."""
     probabilities = {t: m.probability(values) for t, m in model.tags.items()}
     tags: list[str] = []
@@ -313,6 +317,13 @@ def decide_states(
         mine = [t for t in (_MISSING.get(name), *_DAMAGED.get(name, ())) if t in model.tags]
         if not reliable:  # no reference fits the part well enough to read its components
             states[name] = ("unseen", 0.0)
+            continue
+        carrier = _CARRIED_BY.get(name)
+        if carrier is not None and states[carrier][0] == "missing" and _MISSING[name] in model.tags:
+            # it sits on its carrier: a part said to miss its solenoid misses its terminals too
+            # (the generator draws them so; physically they are the solenoid cap's studs)
+            states[name] = ("missing", states[carrier][1])
+            tags.append(_MISSING[name])
             continue
         if looked < model.min_looked:
             states[name] = ("unseen", 1.0 - looked)

@@ -106,3 +106,24 @@ def test_a_nudge_along_the_axis_only_follows_an_end_cap_set_further_back():
     free = _nudge(disc, tree, 0.008)
     assert free[1] == pytest.approx(0.002, abs=5e-4)
 
+
+
+def test_a_part_said_to_miss_its_solenoid_misses_its_terminals_too():
+    """The terminals are the solenoid cap's studs: with the solenoid said missing they are
+    ``missing`` too, even when their own evidence says nothing or no view looked at them; with
+    the solenoid present their own evidence decides."""
+    from agents.inspection.condition import decide_states
+    from agents.inspection.condition_model import TagModel
+    from motorgen.spec import COMPONENTS
+
+    solenoid = TagModel(("solenoid.near",), (0.5,), (0.1,), (-5.0,), 0.0, 0.9)
+    never = TagModel(("terminals.near",), (0.5,), (0.1,), (-5.0,), 0.0, 1.0)
+    model = ConditionModel({"missing:solenoid": solenoid, "missing:terminals": never})
+    values = {f"{c}.{f}": 1.0 for c in COMPONENTS for f in ("looked", "near")}
+    values.update({"residual_mm": 1.5, "terminals.near": 0.0, "terminals.looked": 0.05})
+    tags, states, _ = decide_states({**values, "solenoid.near": 0.0}, model)
+    assert tags == ["missing:solenoid", "missing:terminals"]
+    assert states["terminals"] == ("missing", states["solenoid"][1])
+    tags, states, _ = decide_states(values, model)
+    assert tags == [] and states["solenoid"][0] == "present"
+    assert states["terminals"][0] == "unseen"  # looked at on 5 % of its surface
