@@ -27,6 +27,8 @@ from motorgen.params import MotorParams
 from motorgen.parts._layout import layout
 
 MISSABLE: tuple[str, ...] = ("solenoid", "pinion", "terminals", "through_bolts", "ear")
+# what goes missing with a component: the terminals sit on the solenoid cap
+MISSING_WITH: dict[str, tuple[str, ...]] = {"solenoid": ("terminals",)}
 
 
 @dataclass(frozen=True)
@@ -199,8 +201,7 @@ def _missing(component: str) -> Callable[[np.random.Generator, Context], list[De
         if ctx.missing(component):
             return []
         gone: list[Defect] = [Missing(component)]
-        if component == "solenoid" and not ctx.missing("terminals"):
-            gone.append(Missing("terminals"))  # the terminals sit on the solenoid cap
+        gone += [Missing(c) for c in MISSING_WITH.get(component, ()) if not ctx.missing(c)]
         return gone
 
     return draw
@@ -367,6 +368,7 @@ def condition_tags(defects: tuple[Defect, ...]) -> list[str]:
 __all__ = [
     "DEFECT_TABLE",
     "MISSABLE",
+    "MISSING_WITH",
     "Bracket",
     "BrokenFlange",
     "CableStub",

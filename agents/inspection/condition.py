@@ -29,6 +29,7 @@ from agents.inspection.evidence import (
 )
 from agents.inspection.references import ReferenceAtlas
 from agents.scanner import CameraModel
+from motorgen.conditions import MISSING_WITH
 from motorgen.spec import COMPONENTS
 
 if TYPE_CHECKING:
@@ -54,9 +55,8 @@ EVIDENCE_VERSION = 7
 _MISSING = {c: f"missing:{c}" for c in ("solenoid", "pinion", "terminals", "through_bolts", "ear")}
 _DAMAGED = {"flange": ("broken:flange",), "ear": ("broken:ear",), "nose": ("broken:nose",),
             "housing": ("dent", "gouge")}  # fmt: skip
-# a component that sits on another and goes with it (``motorgen.conditions``: a missing
-# solenoid takes its terminals with it)
-_CARRIED_BY = {"terminals": "solenoid"}
+# component -> the one it goes missing with (``motorgen.conditions.MISSING_WITH``)
+_CARRIED_BY = {c: carrier for carrier, gone in MISSING_WITH.items() for c in gone}
 # where unexplained material counts towards which attachment: a cable stub hangs from a main
 # terminal, a bracket is strapped across the end cap under a through-bolt head
 _ZONES = {"terminal": ("terminals", "solenoid"),
@@ -320,8 +320,7 @@ def decide_states(
             continue
         carrier = _CARRIED_BY.get(name)
         if carrier is not None and states[carrier][0] == "missing" and _MISSING[name] in model.tags:
-            # it sits on its carrier: a part said to miss its solenoid misses its terminals too
-            # (the generator draws them so; physically they are the solenoid cap's studs)
+            # a part said to miss its solenoid misses the terminals on its cap too
             states[name] = ("missing", states[carrier][1])
             tags.append(_MISSING[name])
             continue

@@ -28,6 +28,16 @@ if TYPE_CHECKING:
 __all__ = ["LearnedPlanner"]
 
 
+def _load_policy(path: str | Path, torch_threads: int | None) -> LoadedPolicy:
+    """The policy of ``path``, torch imported now and, with ``torch_threads``, its threads
+    pinned first."""
+    from agents.policies.load import load_policy, pin_torch_threads  # torch: at first use
+
+    if torch_threads is not None:
+        pin_torch_threads(torch_threads)
+    return load_policy(path)
+
+
 class LearnedPlanner:
     """A policy from ``<name>.zip`` + ``<name>.json`` (``NextViewPlanner``).
 
@@ -55,11 +65,7 @@ class LearnedPlanner:
     def load(cls, path: str | Path, torch_threads: int | None = None) -> LearnedPlanner:
         """Load ``path``; with ``torch_threads``, pin this process's torch threads first (a
         decision is one observation: more threads only wait on each other)."""
-        from agents.policies.load import load_policy, pin_torch_threads  # torch: at first use
-
-        if torch_threads is not None:
-            pin_torch_threads(torch_threads)
-        return cls(load_policy(path))
+        return cls(_load_policy(path, torch_threads))
 
     @classmethod
     def deferred(
@@ -102,7 +108,7 @@ class LearnedPlanner:
             if self._sha256 is not None and sha256_file(path) != self._sha256:
                 raise PolicyError(f"{path.name} changed since its hash was checked against "
                                   "the lock: restart to check it again")  # fmt: skip
-            return LearnedPlanner.load(path, self._torch_threads).policy
+            return _load_policy(path, self._torch_threads)
         except (PolicyError, OSError, ValueError) as exc:
             raise PolicyUnavailableError(f"policy {self.name!r} is not available: {exc}") from exc
 
