@@ -16,6 +16,7 @@
 from __future__ import annotations
 
 import argparse
+import functools
 import io
 import json
 import sys
@@ -59,17 +60,18 @@ def _episodes(folder: Path) -> list[Path]:
     return sorted(Path(folder).glob("*.npz"))
 
 
-_WORKER_ESTIMATOR: Any = None
+@functools.cache
+def _estimator() -> Any:
+    """The evidence's estimator, built once per process (the evidence needs no fitted model: it
+    is what a model is fitted on)."""
+    from agents.inspection import ConditionEstimator
+
+    return ConditionEstimator.default(model=ConditionModel({}))
 
 
 def _evidence_row(path: Path) -> dict[str, Any]:
-    """One episode's cache row, in a pool's worker (its own estimator, built once per worker)."""
-    global _WORKER_ESTIMATOR
-    if _WORKER_ESTIMATOR is None:
-        from agents.inspection import ConditionEstimator
-
-        _WORKER_ESTIMATOR = ConditionEstimator.default(model=ConditionModel({}))
-    return _row(path, _WORKER_ESTIMATOR)
+    """One episode's cache row, in a pool's worker."""
+    return _row(path, _estimator())
 
 
 def _row(path: Path, estimator: Any) -> dict[str, Any]:
@@ -100,15 +102,13 @@ def episode_features(
                     done[row["episode"]] = row
     files = _episodes(folder)
     todo = [f for f in files if f.name not in done]
-    if todo:  # the evidence needs no fitted model (it is what a model is fitted on)
+    if todo:
         with cache.open("a") as fh, ExitStack() as stack:
             if jobs > 1:
                 pool = stack.enter_context(torch_safe_pool(jobs))
                 rows = pool.map(_evidence_row, todo, chunksize=4)
             else:
-                from agents.inspection import ConditionEstimator
-
-                estimator = estimator or ConditionEstimator.default(model=ConditionModel({}))
+                estimator = estimator or _estimator()
                 rows = (_row(f, estimator) for f in todo)
             for row in tqdm(rows, total=len(todo), desc="condition evidence", unit="episode",
                             file=sys.stderr):  # fmt: skip

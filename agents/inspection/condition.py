@@ -56,7 +56,7 @@ _MISSING = {c: f"missing:{c}" for c in ("solenoid", "pinion", "terminals", "thro
 _DAMAGED = {"flange": ("broken:flange",), "ear": ("broken:ear",), "nose": ("broken:nose",),
             "housing": ("dent", "gouge")}  # fmt: skip
 # component -> the one it goes missing with (``motorgen.conditions.MISSING_WITH``)
-_CARRIED_BY = {c: carrier for carrier, gone in MISSING_WITH.items() for c in gone}
+_GOES_WITH = {c: carrier for carrier, gone in MISSING_WITH.items() for c in gone}
 # where unexplained material counts towards which attachment: a cable stub hangs from a main
 # terminal, a bracket is strapped across the end cap under a through-bolt head
 _ZONES = {"terminal": ("terminals", "solenoid"),
@@ -318,7 +318,7 @@ def decide_states(
         if not reliable:  # no reference fits the part well enough to read its components
             states[name] = ("unseen", 0.0)
             continue
-        carrier = _CARRIED_BY.get(name)
+        carrier = _GOES_WITH.get(name)
         if carrier is not None and states[carrier][0] == "missing" and _MISSING[name] in model.tags:
             # a part said to miss its solenoid misses the terminals on its cap too
             states[name] = ("missing", states[carrier][1])
