@@ -5,8 +5,9 @@ shape prior through ``agents.planning.decide`` as the service calls it; after ea
 estimate of the same cloud (``CoverageEstimator.estimate`` + ``done``) is timed apart. With the
 shape prior deciding, the hypotheses' fit is shared (the planner fitted the same cloud), so the
 estimate costs its own part only; beside a PPO policy it pays the fit too (printed as
-"estimate, cold": the fit's memo cleared first). Median and p95 over the decisions after the
-first, after one warm-up inspection.
+"estimate, cold": the fit's memos cleared first, the scans' poses computed too, each timed
+``--repeat`` times and its median kept). Median and p95 over the decisions after the first,
+after one warm-up inspection.
 
     .venv/bin/python bench/estimate_bench.py [--scans 6]
 
@@ -34,7 +35,7 @@ from vppservice.demo import SimulatedStation
 SEEDS = (3, 5, 8)
 
 
-def _inspect(cell, planner, estimator, camera, ranges, seed, scans):
+def _inspect(cell, planner, estimator, camera, ranges, seed, scans, repeat=1):
     station = SimulatedStation.generated(seed, camera.replace(binning=8))
     poses, decide_ms, warm_ms, cold_ms = [], [], [], []
     for k in range(scans):
@@ -46,15 +47,19 @@ def _inspect(cell, planner, estimator, camera, ranges, seed, scans):
         estimate = estimator.estimate(cloud, k, T_scans, cell)
         estimator.done(estimate)
         t2 = time.perf_counter()
-        # what a PPO policy's request pays: the fit and the cloud's grid as well
-        estimator.prior._last_fit = estimator.prior._last_seen = None
-        estimator.prior._last_occupancy = None
-        estimator.done(estimator.estimate(cloud, k, T_scans, cell))
-        t3 = time.perf_counter()
+        cold = []
+        for _ in range(repeat):  # the median of repeats: one decision's time, not the machine's
+            # what a PPO policy's request pays: the fit and the cloud's grid as well
+            estimator.prior._last_fit = estimator.prior._last_seen = None
+            estimator.prior._last_occupancy = None
+            t3 = time.perf_counter()
+            T_scans = [cell.fk_object(np.asarray(q), t) for q, t in poses]
+            estimator.done(estimator.estimate(cloud, k, T_scans, cell))
+            cold.append(time.perf_counter() - t3)
         if k > 0:
             decide_ms.append(1e3 * (t1 - t0))
             warm_ms.append(1e3 * (t2 - t1))
-            cold_ms.append(1e3 * (t3 - t2))
+            cold_ms.append(1e3 * float(np.median(cold)))
         poses.append((d.q_target, d.turntable_deg))
         station.scan(d.q_target, d.turntable_deg)
     return decide_ms, warm_ms, cold_ms
@@ -63,6 +68,8 @@ def _inspect(cell, planner, estimator, camera, ranges, seed, scans):
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--scans", type=int, default=6, help="decisions per inspection")
+    p.add_argument("--repeat", type=int, default=5,
+                   help="times each cold estimate is timed (its median counts)")
     args = p.parse_args()
     pin_torch_threads(1)
     camera = CameraModel.load()
@@ -75,7 +82,7 @@ def main() -> int:
             "estimate + stop, cold (fit included)": []}  # fmt: skip
     for seed in SEEDS:
         for key, values in zip(rows, _inspect(cell, planner, estimator, camera, ranges, seed,
-                                              args.scans), strict=True):  # fmt: skip
+                                              args.scans, args.repeat), strict=True):  # fmt: skip
             rows[key] += values
     print("| stage | median ms | p95 ms | n |\n|---|---|---|---|")
     for key, values in rows.items():

@@ -64,12 +64,28 @@ def cloud_size(points: np.ndarray) -> float:
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     if len(pts) < 4:
         return float("nan")
-    centred = pts - np.median(pts, axis=0)
-    distance = np.linalg.norm(centred, axis=1)
-    inner = centred[distance <= np.percentile(distance, 95.0)]  # strays would turn the axes
-    _, axes = np.linalg.eigh(inner.T @ inner)
-    lo, hi = np.percentile(centred @ axes, [2.0, 98.0], axis=0)
+    rows = np.ascontiguousarray(pts.T)  # (3, M): partitions along contiguous rows are fast
+    rows -= np.median(rows, axis=1)[:, None]
+    distance = np.sqrt(np.einsum("ij,ij->j", rows, rows))
+    (far,) = _quantiles(distance, (0.95,))
+    inner = rows[:, distance <= far]  # strays would turn the axes
+    _, axes = np.linalg.eigh(inner @ inner.T)
+    lo, hi = _quantiles(axes.T @ rows, (0.02, 0.98))
     return float(np.log(np.maximum(hi - lo, 1e-3)).sum())
+
+
+def _quantiles(x: np.ndarray, qs: tuple[float, ...]) -> list[np.ndarray]:
+    """``np.quantile(x, q, axis=-1)`` for each ``q`` (its "linear" method: the same numbers)
+    from one partition, without its per-call overhead: ``np.percentile`` was 0.2 ms of a
+    0.5 ms ``cloud_size``."""
+    n = x.shape[-1]
+    below = [min(int(np.floor(q * (n - 1))), n - 1) for q in qs]
+    part = np.partition(x, sorted({k for b in below for k in (b, min(b + 1, n - 1))}), axis=-1)
+    out = []
+    for q, b in zip(qs, below, strict=True):
+        lo, hi, t = part[..., b], part[..., min(b + 1, n - 1)], q * (n - 1) - b
+        out.append(hi - (hi - lo) * (1.0 - t) if t >= 0.5 else lo + (hi - lo) * t)
+    return out
 
 
 class CoverageEstimate(NamedTuple):

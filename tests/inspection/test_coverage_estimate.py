@@ -10,7 +10,7 @@ from agents.env.actions import View
 from agents.evaluation.planners import make_planner
 from agents.inspection import Calibration, CoverageEstimator, StopConfig, stop_decision
 from agents.inspection.calibration import Fit, fit_calibration
-from agents.inspection.coverage import cloud_size
+from agents.inspection.coverage import _quantiles, cloud_size
 
 
 @pytest.fixture(scope="module")
@@ -144,6 +144,15 @@ def test_the_cloud_size_is_its_box_volume_along_its_own_axes_whatever_strays_and
     assert cloud_size(box * 0.8) == pytest.approx(cloud_size(box) + 3 * np.log(0.8), abs=0.02)
     flat = box * [1.0, 1.0, 0.0]  # no thickness: at least 1 mm, not -inf
     assert np.isfinite(cloud_size(flat)) and np.isnan(cloud_size(box[:3]))
+
+
+@pytest.mark.parametrize("n", [1, 2, 4, 51, 2048])
+def test_the_fast_quantile_is_numpys_linear_quantile_to_the_bit(n):
+    x = np.random.default_rng(n).normal(size=(3, n))
+    qs = (0.0, 0.02, 0.3, 0.5, 0.95, 0.98, 1.0)
+    for q, found, first in zip(qs, _quantiles(x, qs), _quantiles(x[0], qs), strict=True):
+        np.testing.assert_array_equal(found, np.quantile(x, q, axis=-1))
+        assert first == np.quantile(x[0], q)
 
 
 def test_the_calibration_corrects_a_size_bias_and_is_less_sure_of_small_and_standing_parts():

@@ -1,6 +1,8 @@
 """The shape prior: its rolled masks are renderings, its fit finds how a part lies, it loads
 what it saved, and its planner's second view follows the cloud."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -17,6 +19,7 @@ from agents.planning.shape_prior import (
     ShapePriorPlanner,
 )
 from agents.planning.shape_prior.build import library_parts, main
+from agents.planning.shape_prior.fields import Occupancy
 from agents.policies.load import PolicyError
 from agents.scanner import CameraModel, acquire
 from agents.scanner.coverage import Coverage
@@ -189,6 +192,25 @@ def test_the_distance_fields_fit_a_cloud_as_the_samples_themselves_do(prior, mes
         assert (found.index // prior.n_sub, found.index % prior.n_sub + prior.n_sub * found.steps) \
             == (g, j)  # fmt: skip
         assert abs(found.fit_m - best) < 0.0015, (found.fit_m, best)
+
+
+@pytest.mark.parametrize("reach", [1, 2, 3])
+def test_a_sample_is_covered_exactly_when_a_cloud_point_lies_within_reach_voxels(prior, reach):
+    """The occupancy grid's dilation (along z on the flat grid, then y and x) against the
+    definition: a sample counts as seen when some cloud point's voxel is within ``reach``
+    voxels of its own along every axis. Fails on a shift that wraps into the next z row."""
+    rng = np.random.default_rng(reach)
+    config = replace(prior.config, seen_reach=reach)
+    voxel = config.seen_voxel_m
+    lift = np.array([0.0, 0.0, 0.08], np.float32)  # above the seat: inside the prior's bound
+    cloud = rng.uniform(-0.05, 0.05, (300, 3)).astype(np.float32) + lift
+    occupancy = Occupancy(cloud, config, prior._bound)
+    samples = rng.uniform(-0.07, 0.07, (4000, 3)).astype(np.float32) + lift
+    cells = np.floor(cloud / voxel).astype(np.int64)  # as the grid voxelises the cloud
+    at = np.floor(samples * np.float32(1.0 / voxel)).astype(np.int64)
+    expected = (np.abs(at[:, None, :] - cells[None]).max(axis=-1) <= reach).any(axis=1)
+    assert 0.05 < expected.mean() < 0.95
+    np.testing.assert_array_equal(occupancy.covers(samples), expected)
 
 
 def test_a_stray_point_far_away_neither_breaks_nor_bloats_a_decision(prior):

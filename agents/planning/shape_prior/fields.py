@@ -121,14 +121,14 @@ class Occupancy:
         self.n = (at.max(axis=0) if len(at) else np.zeros(3, np.int32)) + r + 1
         grid = np.zeros(tuple(self.n), dtype=bool)
         grid[at[:, 0], at[:, 1], at[:, 2]] = True
-        for axis in range(3):  # dilated by r along each axis in turn: a (2r + 1)^3 cube
-            src = grid.copy()
-            for shift in range(1, r + 1):
-                ahead, behind = [slice(None)] * 3, [slice(None)] * 3
-                ahead[axis], behind[axis] = slice(shift, None), slice(None, -shift)
-                grid[tuple(ahead)] |= src[tuple(behind)]
-                grid[tuple(behind)] |= src[tuple(ahead)]
-        self.flat = grid.ravel()
+        # dilated by r along each axis in turn: a (2r + 1)^3 cube. Along z first, on the flat
+        # grid: a point lies >= r voxels inside every side, so a flat shift by <= r stays in
+        # its z row, and the contiguous shifts are ~10x faster than strided ones along z
+        flat = grid.reshape(-1)
+        _dilate(flat, r, 0)
+        for axis in (1, 0):
+            _dilate(grid, r, axis)
+        self.flat = flat
 
     def covers(self, points: np.ndarray) -> np.ndarray:
         """(S,) bool: which of (S, 3) points lie in a voxel near the cloud."""
@@ -136,3 +136,13 @@ class Occupancy:
         inside = in_grid(at, self.n)
         flat = (at[:, 0] * self.n[1] + at[:, 1]) * self.n[2] + at[:, 2]
         return self.flat[np.where(inside, flat, 0)] & inside
+
+
+def _dilate(grid: np.ndarray, r: int, axis: int) -> None:
+    """OR ``grid`` in place with itself shifted by 1..``r`` both ways along ``axis``."""
+    src = grid.copy()
+    for shift in range(1, r + 1):
+        ahead, behind = [slice(None)] * grid.ndim, [slice(None)] * grid.ndim
+        ahead[axis], behind[axis] = slice(shift, None), slice(None, -shift)
+        grid[tuple(ahead)] |= src[tuple(behind)]
+        grid[tuple(behind)] |= src[tuple(ahead)]

@@ -249,15 +249,17 @@ class ShapePrior:
         trilinear between the corners; a point outside the field is at the clip."""
         f = self.fields
         at = points / np.float32(self.config.field_voxel_m) - self._origin32[group][:, None, :]
+        at = np.ascontiguousarray(np.moveaxis(at, -1, 0))  # (3, K, n): each axis contiguous
         corner = np.floor(at).astype(np.int32)
-        frac = at - corner
-        n = f.shape[group][:, None, :]
-        inside = in_grid(corner, n - 1)
-        np.clip(corner, 0, n - 2, out=corner)
-        sx, sy = n[..., 1] * n[..., 2], n[..., 2]
-        base = self._offsets[group][:, None] + corner[..., 0] * sx + corner[..., 1] * sy
-        base += corner[..., 2]
-        fx, fy, fz = frac[..., 0], frac[..., 1], frac[..., 2]
+        frac = at - corner  # float64 (float32 minus int32)
+        n = f.shape[group].T[:, :, None]  # (3, K, 1)
+        inside = in_grid(np.moveaxis(corner, 0, -1), np.moveaxis(n - 1, 0, -1))
+        np.maximum(corner, 0, out=corner)  # np.clip with array bounds: 0.13 ms more
+        np.minimum(corner, n - 2, out=corner)
+        sx, sy = n[1] * n[2], n[2]
+        base = self._offsets[group][:, None] + corner[0] * sx + corner[1] * sy
+        base += corner[2]
+        fx, fy, fz = frac
         gz = 1 - fz
         total = np.zeros(base.shape, dtype=np.float32)
         for dx, wx in ((0, 1 - fx), (1, fx)):
@@ -332,20 +334,21 @@ class ShapePrior:
     ) -> np.ndarray:
         """(K, S / 8) packed: which samples of each hypothesis the cloud explains, kept for the
         next call with the same hypotheses and cloud (the planner's gain and the estimate)."""
-        key = (_digest(cloud), reach, tuple((h.index, h.steps) for h in hypotheses))
+        digest = _digest(cloud)
+        key = (digest, reach, tuple((h.index, h.steps) for h in hypotheses))
         last = self._last_seen
         if last is not None and last[0] == key:
             return last[1]
-        near = self._occupancy(cloud, reach)
+        near = self._occupancy(cloud, reach, digest)
         placed = np.stack([self.placed(hyp) for hyp in hypotheses]).reshape(-1, 3)
         seen = np.packbits(near.covers(placed).reshape(len(hypotheses), -1), axis=1)
         self._last_seen = (key, seen)
         return seen
 
-    def _occupancy(self, cloud: np.ndarray, reach: int) -> Occupancy:
+    def _occupancy(self, cloud: np.ndarray, reach: int, digest: bytes) -> Occupancy:
         """The cloud's dilated voxel grid, kept for the next call on the same cloud (the planner
-        and the coverage estimate read one cloud per decision)."""
-        key = (_digest(cloud), reach)
+        and the coverage estimate read one cloud per decision); ``digest``: the cloud's."""
+        key = (digest, reach)
         last = self._last_occupancy
         if last is not None and last[0] == key:
             return last[1]
