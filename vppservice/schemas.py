@@ -281,7 +281,7 @@ _RESPONSE_EXAMPLE: dict[str, Any] = {
          "time_from_start": {"sec": 0, "nanosec": 20000000}}]},
     "coverage_estimate": {"value_pct": 63.4, "low_pct": 60.1, "high_pct": 66.2,
                           "basis": "coverable", "scans": 2, "known_shape": True,
-                          "evidence": "views", "fit_mm": 4.1},
+                          "evidence": "views", "fit_mm": 4.1, "unexplained_pct": 21.5},
     "done": False,
     "done_reason": None,
 }  # fmt: skip
@@ -304,6 +304,10 @@ class CoverageEstimateOut(BaseModel):
         "what the cloud explains (off-grid views: a wider interval)")
     fit_mm: float | None = Field(
         description="how far the cloud lies from the best library part [mm] (None: no cloud)")
+    unexplained_pct: float | None = Field(
+        default=None, description="share of the surface the best library part shows to the "
+        "views taken that the cloud lacks [%]: high for a part of another product, which "
+        "widens the interval (None: no cloud, or views off the prior's candidates)")
 
 
 class NextViewResponse(BaseModel):

@@ -49,14 +49,14 @@ def collect(
     env_kwargs: dict[str, Any] | None = None,
     skip: int = 0,
 ) -> dict[str, np.ndarray]:
-    """Per scan: ``raw``, ``spread``, ``fit_mm``, ``size``, ``standing``, ``truth``, ``voxels``,
-    ``scan``, ``episode``, ``group`` (the condition), ``agent`` and ``evidence``; on the parts
-    ``skip`` to ``skip + parts - 1`` of each condition."""
+    """Per scan: ``raw``, ``spread``, ``fit_mm``, ``size``, ``standing``, ``unexplained``,
+    ``truth``, ``voxels``, ``scan``, ``episode``, ``group`` (the condition), ``agent`` and
+    ``evidence``; on the parts ``skip`` to ``skip + parts - 1`` of each condition."""
     from agents.env import make_env
     from agents.evaluation.planners import make_planner
 
     rows: dict[str, list] = {k: [] for k in ("raw", "spread", "fit_mm", "size", "standing",
-                                             "truth", "voxels",
+                                             "unexplained", "truth", "voxels",
                                              "scan", "episode", "group", "agent",
                                              "evidence")}  # fmt: skip
     episode = 0
@@ -91,6 +91,7 @@ def collect(
                     for key, value in (("raw", f.raw_pct), ("spread", f.spread_pct),
                                        ("fit_mm", f.fit_mm), ("size", f.size),
                                        ("standing", f.standing),
+                                       ("unexplained", f.unexplained),
                                        ("truth", u.psi),
                                        ("voxels", len(cloud)), ("scan", u.scans),
                                        ("episode", episode),

@@ -25,7 +25,12 @@ turns it into a value, an interval and a stop bound:
 - a part the library explains worse than usual (its best fit beyond ``fit_ref_mm``, the
   calibration parts' median) widens sigma by ``widen_per_mm`` per mm of excess fit: large and
   foreign parts alike, as the fit cannot tell them apart (both 7-12 mm), and the quantiles and
-  the stop bound are fitted with the widened sigma.
+  the stop bound are fitted with the widened sigma,
+- a part whose scans lack surface the best hypothesis says the taken views show (its
+  ``unexplained`` share beyond ``unexplained_ref``, the calibration scans' 90 % quantile)
+  widens sigma by ``widen_per_unexplained`` per unit of excess share: this tells a part of
+  another product from a large motor, which the fit cannot (a motor's library neighbour lies
+  a few millimetres off, a pump's puts a motor's surface where the views saw none).
 """
 
 from __future__ import annotations
@@ -77,6 +82,8 @@ class Calibration:
     levels: tuple[float, ...] = LEVELS
     fit_ref_mm: float = 5.0
     widen_per_mm: float = 1.0
+    unexplained_ref: float = 1.0
+    widen_per_unexplained: float = 0.0
     size_range: tuple[float, float] = (0.0, 0.0)
     size_ref: float = 0.0
     record: dict[str, Any] = field(default_factory=dict)
@@ -99,19 +106,23 @@ class Calibration:
         """The normalised residual's quantile at level ``p`` (interpolated, clamped)."""
         return float(np.interp(p, self.levels, self.fits[evidence].z))
 
-    def widening(self, fit_mm: float) -> float:
-        """The factor on sigma for a part fitted ``fit_mm`` (1 within ``fit_ref_mm``)."""
-        excess = max(0.0, fit_mm - self.fit_ref_mm) if np.isfinite(fit_mm) else 0.0
-        return 1.0 + self.widen_per_mm * excess
+    def widening(self, fit_mm: float, unexplained: float = float("nan")) -> float:
+        """The factor on sigma for a part fitted ``fit_mm`` whose views show ``unexplained``
+        of the best hypothesis' surface missing (``EstimateFeatures``; 1 within
+        ``fit_ref_mm`` and ``unexplained_ref``, NaN: not known)."""
+        return float(_widening(fit_mm, unexplained, self.fit_ref_mm, self.widen_per_mm,
+                               self.unexplained_ref, self.widen_per_unexplained))  # fmt: skip
 
     def sigma(self, evidence: str, spread_pct: float, fit_mm: float,
-              size: float = float("nan"), standing: float = 0.0) -> float:  # fmt: skip
+              size: float = float("nan"), standing: float = 0.0,
+              unexplained: float = float("nan")) -> float:  # fmt: skip
         """The estimate's scale [percentage points]: wider for a part smaller than the
-        calibration parts' median, for a standing part and for a part the library fits badly."""
+        calibration parts' median, for a standing part and for a part the library explains
+        badly (``widening``)."""
         fit = self.fits[evidence]
         small = max(0.0, self.size_ref - self.clipped_size(size))
         scale = fit.s0 + fit.s1 * spread_pct + fit.s2 * small + fit.s3 * standing
-        return scale * self.widening(fit_mm)
+        return scale * self.widening(fit_mm, unexplained)
 
     @classmethod
     def load(cls, path: str | Path | None = None) -> Calibration:
@@ -125,6 +136,19 @@ class Calibration:
 
     def save(self, path: Path) -> None:
         atomic_write(path, (json.dumps(asdict(self), indent=1) + "\n").encode())
+
+
+def _widening(
+    fit_mm, unexplained, fit_ref_mm: float, widen_per_mm: float, unexplained_ref: float,
+    widen_per_unexplained: float,
+) -> np.ndarray:  # fmt: skip
+    """``Calibration.widening`` of scalars or arrays (the fit uses it on its samples)."""
+    fit_mm, unexplained = np.asarray(fit_mm, float), np.asarray(unexplained, float)
+    by_fit = 1.0 + widen_per_mm * np.where(
+        np.isfinite(fit_mm), np.maximum(0.0, fit_mm - fit_ref_mm), 0.0)  # fmt: skip
+    by_views = 1.0 + widen_per_unexplained * np.where(
+        np.isfinite(unexplained), np.maximum(0.0, unexplained - unexplained_ref), 0.0)
+    return by_fit * by_views
 
 
 def _premature_rate(value, sigma, truth, episode, k: float, goal: float) -> float:
@@ -193,6 +217,8 @@ def fit_calibration(
     premature_target: float = 0.01,
     widen_per_mm: float = 0.1,
     fit_ref_quantile: float = 0.5,
+    widen_per_unexplained: float = 25.0,
+    unexplained_ref_quantile: float = 0.9,
     record: dict[str, Any] | None = None,
 ) -> Calibration:
     """Fit a calibration on calibration scans (see the module docstring).
@@ -202,13 +228,19 @@ def fit_calibration(
             [%], ``fit_mm``, ``truth`` [%], ``evidence`` (``EVIDENCE``), ``episode`` (an id per
             episode, in scan order within it), ``group`` (its condition) and, optionally,
             ``size`` (``coverage.cloud_size``; without it the size has no part) and
-            ``standing`` (the hypotheses' weight on standing clampings; without it 0).
+            ``standing`` (the hypotheses' weight on standing clampings; without it 0) and
+            ``unexplained`` (``EstimateFeatures.unexplained``, NaN where not known; without
+            it the views' unexplained surface widens nothing).
         goal_pct: the goal the stop bound is tuned for.
         premature_target: the largest premature-stop share allowed on any group.
         widen_per_mm: sigma's growth per mm of fit beyond ``fit_ref_quantile`` of the
             calibration parts' fits (tuned on foreign validation parts: ``docs/results.md``).
         fit_ref_quantile: the quantile of the calibration fits beyond which sigma widens (and
             at which the value's fit regressor is clipped).
+        widen_per_unexplained, unexplained_ref_quantile: sigma's growth per unit of the
+            views' unexplained share beyond that quantile of the calibration scans' shares
+            (tuned, with ``widen_per_mm``, on training and foreign validation parts:
+            ``docs/results.md``).
         record: what it was fitted on (kept in the file).
     """
     raw, spread, truth = (np.asarray(samples[k], dtype=float) for k in ("raw", "spread", "truth"))
@@ -227,7 +259,12 @@ def fit_calibration(
     standing = np.asarray(samples.get("standing", np.zeros(len(raw))), dtype=float)
     scale = np.stack([np.ones_like(spread), spread, np.maximum(0.0, size_ref - size), standing],
                      axis=1)  # fmt: skip
-    widen = 1.0 + widen_per_mm * np.maximum(0.0, fit_mm - fit_ref_mm)
+    unexplained = np.asarray(samples.get("unexplained", np.full(len(raw), np.nan)), float)
+    shares = unexplained[np.isfinite(unexplained)]
+    unexplained_ref = float(np.quantile(shares, unexplained_ref_quantile)) if len(shares) else 1.0
+    widen_per_unexplained = widen_per_unexplained if len(shares) else 0.0
+    widen = _widening(fit_mm, unexplained, fit_ref_mm, widen_per_mm, unexplained_ref,
+                      widen_per_unexplained)  # fmt: skip
     fits = {}
     for name in EVIDENCE:
         at = evidence == name
@@ -236,5 +273,6 @@ def fit_calibration(
         fits[name] = _fit_one(x[:, at], scale[at], widen[at], truth[at], episode[at], group[at],
                               goal_pct, premature_target)  # fmt: skip
     return Calibration(fits=fits, levels=LEVELS, fit_ref_mm=fit_ref_mm,
-                       widen_per_mm=widen_per_mm, size_range=size_range, size_ref=size_ref,
-                       record=dict(record or {}))  # fmt: skip
+                       widen_per_mm=widen_per_mm, unexplained_ref=unexplained_ref,
+                       widen_per_unexplained=widen_per_unexplained, size_range=size_range,
+                       size_ref=size_ref, record=dict(record or {}))  # fmt: skip

@@ -40,8 +40,11 @@ class EstimateFeatures(NamedTuple):
     """What the hypotheses say of a cloud: the raw estimate [%], its spread over the hypotheses
     [percentage points], the best hypothesis' fit [mm] (NaN with no cloud), the scans, what the
     raw estimate rests on (``agents.inspection.calibration.EVIDENCE``), the cloud's size
-    (``cloud_size``; NaN: unknown) and the hypotheses' weight on a standing clamping (0-1: a
-    standing part is read less surely, its hidden bore and ends vary most between parts)."""
+    (``cloud_size``; NaN: unknown), the hypotheses' weight on a standing clamping (0-1: a
+    standing part is read less surely, its hidden bore and ends vary most between parts) and
+    the best hypothesis' share of the surface the taken views show that the cloud lacks
+    (``ShapePrior.unexplained_share``, 0-1; NaN with "cloud" evidence: which surface an
+    off-grid view shows is not known)."""
 
     raw_pct: float
     spread_pct: float
@@ -50,6 +53,7 @@ class EstimateFeatures(NamedTuple):
     evidence: str = "views"
     size: float = float("nan")
     standing: float = 0.0
+    unexplained: float = float("nan")
 
 
 def cloud_size(points: np.ndarray) -> float:
@@ -91,8 +95,8 @@ def _quantiles(x: np.ndarray, qs: tuple[float, ...]) -> list[np.ndarray]:
 class CoverageEstimate(NamedTuple):
     """The estimated coverage of the part [%] on the coverable basis (what any view of the cell's
     sector can see), its interval, the stop rule's one-sided bound, and whether the library
-    explains the part (``known``: its fit widens the interval less than twofold, see
-    ``agents.inspection.calibration``)."""
+    explains the part (``known``: its fit and the surface the views should have shown widen
+    the interval less than twofold, see ``agents.inspection.calibration``)."""
 
     value_pct: float
     low_pct: float
@@ -103,14 +107,17 @@ class CoverageEstimate(NamedTuple):
     fit_mm: float
     evidence: str = "views"
     basis: str = "coverable"
+    unexplained: float = float("nan")
 
     def as_dict(self) -> dict[str, object]:
         """The JSON form the service and the ROS node answer with (rounded to 0.01 %)."""
         fit = round(float(self.fit_mm), 2) if np.isfinite(self.fit_mm) else None
+        lacks = round(100.0 * self.unexplained, 2) if np.isfinite(self.unexplained) else None
         return {"value_pct": round(self.value_pct, 2), "low_pct": round(self.low_pct, 2),
                 "high_pct": round(self.high_pct, 2), "basis": self.basis,
                 "scans": self.scans, "known_shape": self.known,
-                "evidence": self.evidence, "fit_mm": fit}  # fmt: skip
+                "evidence": self.evidence, "fit_mm": fit,
+                "unexplained_pct": lacks}  # fmt: skip
 
 
 class CoverageEstimator:
@@ -166,9 +173,12 @@ class CoverageEstimator:
         taken = []
         if cell is not None and len(T_object_scans):
             taken = self.prior.nearest_views(cell, p_object_centre(cloud), T_object_scans)
+        unexplained = float("nan")
         if len(taken) >= scans:  # every scan from a candidate: what each hypothesis saw is known
             own = self.prior.seen_fractions(hypotheses, cloud, taken)
             evidence = "views"
+            # in the cloud-only reach: within it a part of the family lacks little
+            unexplained = self.prior.unexplained_share(hypotheses[0], cloud, taken, CLOUD_REACH)
         else:  # off the candidates: only what the cloud explains, in a wider neighbourhood
             own = self.prior.seen_fractions(hypotheses, cloud, (), reach=CLOUD_REACH)
             evidence = "cloud"
@@ -179,7 +189,7 @@ class CoverageEstimator:
         spread = float(np.sqrt(w @ (own - raw) ** 2))
         standing = float(w @ [self.prior.pose_of(h) == "standing" for h in hypotheses])
         return EstimateFeatures(raw, spread, 1e3 * hypotheses[0].fit_m, scans, evidence,
-                                cloud_size(cloud), standing)  # fmt: skip
+                                cloud_size(cloud), standing, unexplained)  # fmt: skip
 
     def from_features(self, f: EstimateFeatures) -> CoverageEstimate:
         """The calibrated estimate of the features."""
@@ -188,13 +198,14 @@ class CoverageEstimator:
             return CoverageEstimate(0.0, 0.0, 0.0, 0.0, f.scans, True, f.fit_mm, f.evidence)
         fit = c.fits[f.evidence]
         value = c.value(f.evidence, f.raw_pct, f.spread_pct, f.fit_mm, f.scans, f.size)
-        sigma = c.sigma(f.evidence, f.spread_pct, f.fit_mm, f.size, f.standing)
+        sigma = c.sigma(f.evidence, f.spread_pct, f.fit_mm, f.size, f.standing, f.unexplained)
         alpha = (1.0 - self.stop.interval) / 2.0
         low = float(np.clip(value + c.quantile(f.evidence, alpha) * sigma, 0.0, 100.0))
         high = float(np.clip(value + c.quantile(f.evidence, 1.0 - alpha) * sigma, 0.0, 100.0))
         stop_low = value - fit.stop_k * _confidence_scale(self.stop.confidence) * sigma
         return CoverageEstimate(value, min(low, value), max(high, value), stop_low, f.scans,
-                                c.widening(f.fit_mm) < 2.0, f.fit_mm, f.evidence)  # fmt: skip
+                                c.widening(f.fit_mm, f.unexplained) < 2.0, f.fit_mm, f.evidence,
+                                unexplained=f.unexplained)  # fmt: skip
 
     def estimate(
         self,

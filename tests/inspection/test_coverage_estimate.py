@@ -195,7 +195,7 @@ def test_a_calibration_written_before_the_size_reads_as_one_without_it(tmp_path)
     import json
 
     raw = json.loads(text)
-    for name in ("size_range", "size_ref"):
+    for name in ("size_range", "size_ref", "unexplained_ref", "widen_per_unexplained"):
         raw.pop(name)
     for fit in raw["fits"].values():
         fit.pop("s2")
@@ -204,3 +204,56 @@ def test_a_calibration_written_before_the_size_reads_as_one_without_it(tmp_path)
     c = Calibration.load(tmp_path / "old.json")
     assert c.value("views", 50.0, 1.0, 3.0, 4, -6.5) == pytest.approx(51.0)
     assert c.sigma("views", 1.0, 3.0, -9.0, 1.0) == c.sigma("views", 1.0, 3.0)
+    # nor does surface the views should have shown widen it
+    assert c.sigma("views", 1.0, 3.0, unexplained=0.9) == c.sigma("views", 1.0, 3.0)
+
+
+def test_surface_the_views_should_have_shown_widens_the_scale_beyond_the_calibration_share():
+    rng = np.random.default_rng(3)
+    n = 2000
+    truth = rng.uniform(20.0, 100.0, n)
+    samples = {"raw": truth + rng.normal(0.0, 2.0, n), "spread": rng.uniform(0.5, 3.0, n),
+               "fit_mm": np.full(n, 5.0), "truth": truth, "episode": np.arange(n) // 10,
+               "group": np.zeros(n, int), "scan": np.arange(n) % 10 + 1,
+               "evidence": np.where(np.arange(n) % 2, "views", "cloud"),
+               "unexplained": np.where(np.arange(n) % 2, rng.uniform(0.1, 0.5, n), np.nan)}
+    c = fit_calibration(samples, widen_per_unexplained=10.0)
+    assert c.unexplained_ref == pytest.approx(0.46, abs=0.02)  # the 90 % quantile of U(0.1, 0.5)
+    base = c.sigma("views", 1.0, 5.0)
+    assert c.sigma("views", 1.0, 5.0, unexplained=c.unexplained_ref - 0.2) == base
+    assert c.sigma("views", 1.0, 5.0, unexplained=float("nan")) == base
+    assert c.sigma("views", 1.0, 5.0, unexplained=c.unexplained_ref + 0.2) == pytest.approx(
+        3.0 * base)  # fmt: skip
+    assert c.widening(5.0, c.unexplained_ref + 0.1) == pytest.approx(2.0)
+    # without the share among the samples nothing widens by it
+    c = fit_calibration({k: v for k, v in samples.items() if k != "unexplained"})
+    assert c.widen_per_unexplained == 0.0
+
+
+def test_a_part_of_another_product_is_not_taken_for_a_motor(estimator, motor_dir, tmp_path):
+    """A pump scanned from the same candidate views as a motor: the pump's best library
+    explanation puts surface where the views saw none, so its share of unexplained surface is
+    higher, beyond the calibration's, its shape is not known and its interval wider; the
+    motor's shape is known."""
+    from agents.evaluation.foreign_parts import write_foreign_parts
+
+    foreign = write_foreign_parts(tmp_path / "foreign", 1, seed=2)
+    views = [estimator.prior.views[i] for i in np.argsort(-estimator.prior._uniform)[:3]]
+    found = {}
+    for name, folder in (("motor", motor_dir), ("pump", foreign)):
+        env = make_env(motors=str(folder), split="all", n_samples=4000, end_at_goal=False,
+                       turntable="absolute")  # fmt: skip
+        u = env.unwrapped
+        env.reset(seed=0, options={"motor_index": 0})
+        for view in views:
+            env.step(u.action_for(view))
+        found[name] = (estimator.estimate(u.cloud(), u.scans, u.T_object_scans, u.cell), u.psi)
+        env.close()
+    (motor, motor_truth), (pump, pump_truth) = found["motor"], found["pump"]
+    assert motor.evidence == pump.evidence == "views"
+    assert motor.known and not pump.known, (motor, pump)
+    assert pump.unexplained > estimator.calibration.unexplained_ref > motor.unexplained
+    assert pump.high_pct - pump.low_pct > 2.0 * (motor.high_pct - motor.low_pct)
+    assert pump.low_pct <= pump_truth <= pump.high_pct, (pump, pump_truth)
+    assert motor.low_pct - 2.0 <= motor_truth <= motor.high_pct + 2.0, (motor, motor_truth)
+    assert not estimator.done(pump).done

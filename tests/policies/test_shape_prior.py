@@ -211,6 +211,11 @@ def test_a_sample_is_covered_exactly_when_a_cloud_point_lies_within_reach_voxels
     expected = (np.abs(at[:, None, :] - cells[None]).max(axis=-1) <= reach).any(axis=1)
     assert 0.05 < expected.mean() < 0.95
     np.testing.assert_array_equal(occupancy.covers(samples), expected)
+    # grown from a narrower reach within its margin: the same grid
+    narrow = Occupancy(cloud, replace(config, seen_reach=reach - 1), prior._bound, margin=reach)
+    np.testing.assert_array_equal(narrow.grown(1).covers(samples), expected)
+    with pytest.raises(ValueError, match="margin"):
+        narrow.grown(2)
 
 
 def test_a_stray_point_far_away_neither_breaks_nor_bloats_a_decision(prior):

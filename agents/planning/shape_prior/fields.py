@@ -107,28 +107,37 @@ class Occupancy:
     observed point: a sample in one of them is explained by the cloud.
 
     Points beyond ``bound`` (the library's reach plus the margin) explain no sample and are
-    left out, so a stray point cannot make the grid large.
+    left out, so a stray point cannot make the grid large. ``margin`` (at least the reach):
+    empty voxels kept around the points, so that ``grown`` can widen the reach up to it without
+    voxelising the cloud again.
     """
 
-    def __init__(self, cloud: np.ndarray, config: PriorConfig, bound: tuple[float, float, float]):
-        self.voxel, r = config.seen_voxel_m, config.seen_reach
+    def __init__(
+        self, cloud: np.ndarray, config: PriorConfig, bound: tuple[float, float, float],
+        margin: int = 0,
+    ) -> None:  # fmt: skip
+        self.voxel, self.reach = config.seen_voxel_m, config.seen_reach
+        self.margin = m = max(margin, self.reach)
         radius, z_lo, z_hi = bound
         near = cloud[(np.hypot(cloud[:, 0], cloud[:, 1]) <= radius)
                      & (cloud[:, 2] >= z_lo) & (cloud[:, 2] <= z_hi)]  # fmt: skip
         at = np.floor(near / self.voxel).astype(np.int32)
-        self.lo = (at.min(axis=0) if len(at) else np.zeros(3, np.int32)) - r
+        self.lo = (at.min(axis=0) if len(at) else np.zeros(3, np.int32)) - m
         at -= self.lo
-        self.n = (at.max(axis=0) if len(at) else np.zeros(3, np.int32)) + r + 1
+        self.n = (at.max(axis=0) if len(at) else np.zeros(3, np.int32)) + m + 1
         grid = np.zeros(tuple(self.n), dtype=bool)
         grid[at[:, 0], at[:, 1], at[:, 2]] = True
-        # dilated by r along each axis in turn: a (2r + 1)^3 cube. Along z first, on the flat
-        # grid: a point lies >= r voxels inside every side, so a flat shift by <= r stays in
-        # its z row, and the contiguous shifts are ~10x faster than strided ones along z
-        flat = grid.reshape(-1)
-        _dilate(flat, r, 0)
-        for axis in (1, 0):
-            _dilate(grid, r, axis)
-        self.flat = flat
+        self.flat = _dilated(grid, self.reach)
+
+    def grown(self, by: int) -> Occupancy:
+        """The same cloud's occupancy at ``reach + by`` (within the margin), from this one."""
+        if by < 0 or self.reach + by > self.margin:
+            raise ValueError(f"reach {self.reach} + {by} exceeds the margin {self.margin}")
+        wider = object.__new__(Occupancy)
+        wider.voxel, wider.reach, wider.margin = self.voxel, self.reach + by, self.margin
+        wider.lo, wider.n = self.lo, self.n
+        wider.flat = _dilated(self.flat.reshape(tuple(self.n)).copy(), by)
+        return wider
 
     def covers(self, points: np.ndarray) -> np.ndarray:
         """(S,) bool: which of (S, 3) points lie in a voxel near the cloud."""
@@ -136,6 +145,18 @@ class Occupancy:
         inside = in_grid(at, self.n)
         flat = (at[:, 0] * self.n[1] + at[:, 1]) * self.n[2] + at[:, 2]
         return self.flat[np.where(inside, flat, 0)] & inside
+
+
+def _dilated(grid: np.ndarray, r: int) -> np.ndarray:
+    """The flat ``grid`` dilated in place by ``r`` along each axis in turn: a (2r + 1)^3 cube.
+    Along z first, on the flat grid: every set voxel lies >= r voxels inside every side (the
+    margin), so a flat shift by <= r stays in its z row, and the contiguous shifts are ~10x
+    faster than strided ones along z."""
+    flat = grid.reshape(-1)
+    _dilate(flat, r, 0)
+    for axis in (1, 0):
+        _dilate(grid, r, axis)
+    return flat
 
 
 def _dilate(grid: np.ndarray, r: int, axis: int) -> None:

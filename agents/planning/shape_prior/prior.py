@@ -128,7 +128,7 @@ class ShapePrior:
         self._screen = CoarseScreen(fields, config.screen_stride)
         self._camera_offsets: tuple[bytes | None, np.ndarray] = (None, np.empty((0, 3)))
         self._last_fit: tuple[bytes, tuple[Hypothesis, ...]] | None = None
-        self._last_occupancy: tuple[tuple[bytes, int], Occupancy] | None = None
+        self._last_occupancy: tuple[bytes, dict[int, Occupancy]] | None = None
         self._last_seen: tuple[tuple, np.ndarray] | None = None
         self._placed: dict[tuple[int, int], np.ndarray] = {}
         self._placed_lock = threading.Lock()
@@ -329,6 +329,33 @@ class ShapePrior:
         n_seen = np.bitwise_count(seen & viewable).sum(axis=-1)
         return n_seen / np.maximum(n_viewable, 1)
 
+    def unexplained_share(
+        self, hyp: Hypothesis, points_object: np.ndarray, taken: Sequence[int], reach: int
+    ) -> float:
+        """The share of ``hyp``'s samples that the taken views see and no cloud point explains
+        within ``reach`` voxels: surface the hypothesis says the scans should have shown and
+        they did not. Low for a part of the library's family (its best hypotheses lie a few
+        millimetres off), high for a part of another product, whose best explanation still
+        puts a motor's surface where the views looked (docs/results.md). NaN without a taken
+        view or a cloud.
+
+        Args:
+            hyp: the hypothesis (the best of ``hypotheses``).
+            points_object: (M, 3) the cloud in the object frame [m].
+            taken: indices (into ``views``) of the views scanned so far.
+            reach: the cloud's seen-voxel reach.
+        """
+        cloud = np.asarray(points_object, dtype=np.float64).reshape(-1, 3)
+        if not len(taken) or not len(cloud):
+            return float("nan")
+        pose, turn = np.divmod(np.asarray(taken), self.n_turns)
+        rows = pose * self.n_turns + (turn + hyp.steps) % self.n_turns
+        shown = np.bitwise_or.reduce(self.masks[hyp.index, rows], axis=0)
+        explained = np.packbits(self._occupancy(cloud, reach, _digest(cloud)).covers(
+            self.placed(hyp)))  # fmt: skip
+        n_shown = int(np.bitwise_count(shown).sum())
+        return float(np.bitwise_count(shown & ~explained).sum()) / max(n_shown, 1)
+
     def _cloud_seen(
         self, hypotheses: Sequence[Hypothesis], cloud: np.ndarray, reach: int
     ) -> np.ndarray:
@@ -347,15 +374,21 @@ class ShapePrior:
 
     def _occupancy(self, cloud: np.ndarray, reach: int, digest: bytes) -> Occupancy:
         """The cloud's dilated voxel grid, kept for the next call on the same cloud (the planner
-        and the coverage estimate read one cloud per decision); ``digest``: the cloud's."""
-        key = (digest, reach)
+        and the coverage estimate read one cloud per decision, at one or two reaches: a wider
+        one is grown from a narrower one); ``digest``: the cloud's."""
         last = self._last_occupancy
-        if last is not None and last[0] == key:
-            return last[1]
-        config = self.config if reach == self.config.seen_reach else replace(
-            self.config, seen_reach=reach)  # fmt: skip
-        near = Occupancy(cloud, config, self._bound)
-        self._last_occupancy = (key, near)
+        grids = last[1] if last is not None and last[0] == digest else {}
+        near = grids.get(reach)
+        if near is None:
+            narrower = [g for r, g in grids.items() if r < reach <= g.margin]
+            if narrower:
+                base = max(narrower, key=lambda g: g.reach)
+                near = base.grown(reach - base.reach)
+            else:
+                config = self.config if reach == self.config.seen_reach else replace(
+                    self.config, seen_reach=reach)  # fmt: skip
+                near = Occupancy(cloud, config, self._bound, margin=reach + 1)
+            self._last_occupancy = (digest, {**grids, reach: near})
         return near
 
     def pose_of(self, hyp: Hypothesis) -> str:
