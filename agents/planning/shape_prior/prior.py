@@ -387,7 +387,9 @@ class ShapePrior:
             else:
                 config = self.config if reach == self.config.seen_reach else replace(
                     self.config, seen_reach=reach)  # fmt: skip
-                near = Occupancy(cloud, config, self._bound, margin=reach + 1)
+                # one voxel more than the planner's reach: the estimate's wider one grows from it
+                near = Occupancy(cloud, config, self._bound,
+                                 margin=max(reach, self.config.seen_reach + 1))
             self._last_occupancy = (digest, {**grids, reach: near})
         return near
 
