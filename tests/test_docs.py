@@ -30,6 +30,7 @@ import agents.cell.cli
 import agents.evaluation.cli
 import agents.evaluation.condition_fit
 import agents.evaluation.estimate_calibration
+import agents.evaluation.foreign_parts
 import agents.learning.distill
 import agents.learning.sweep
 import agents.learning.train
@@ -58,6 +59,7 @@ PARSERS: dict[str, Callable[[], argparse.ArgumentParser]] = {
     "vpp": vppservice.demo.build_parser,
     "vpp-calibrate-estimate": agents.evaluation.estimate_calibration._parser,
     "vpp-fit-condition": agents.evaluation.condition_fit._parser,
+    "vpp-foreign-parts": agents.evaluation.foreign_parts._parser,
     "vpp-ros": vppros.cli.build_parser,
 }
 

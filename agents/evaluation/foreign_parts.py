@@ -6,19 +6,24 @@ They are not starter motors in any size or condition: the shape prior's hypothes
 badly, and the coverage estimate must widen its interval rather than declare them done
 (``agents.inspection``). Validation parts (seed 0) tune nothing but are looked at while
 building; the reported figures use another seed.
+
+    vpp-foreign-parts --out runs/foreign-parts --parts 12 --seed 1
 """
 
 from __future__ import annotations
 
+import argparse
+from collections.abc import Sequence
 from pathlib import Path
 
 import manifold3d as m3d
 import numpy as np
 import trimesh
 
+from agents.common.cli_checks import HelpFormatter, add_version
 from motorgen.export import atomic_write
 
-__all__ = ["KINDS", "foreign_part", "write_foreign_parts"]
+__all__ = ["KINDS", "foreign_part", "main", "write_foreign_parts"]
 
 KINDS = ("pump", "gearbox", "valve")
 
@@ -75,3 +80,29 @@ def write_foreign_parts(out: Path, n: int, seed: int = 0) -> Path:
         if not path.is_file():
             atomic_write(path, trimesh.exchange.stl.export_stl(mesh))
     return out
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="vpp-foreign-parts", description=__doc__.splitlines()[0],
+                                formatter_class=HelpFormatter)  # fmt: skip
+    add_version(p)
+    p.add_argument("--out", type=Path, required=True, help="the folder of STLs [mm]")
+    p.add_argument("--parts", type=int, default=12, help=f"parts ({', '.join(KINDS)} in turn)")
+    p.add_argument("--seed", type=int, default=1, help="0: the validation parts")
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if args.parts < 1 or args.seed < 0:
+        parser.error("--parts must be >= 1 and --seed >= 0")
+    if args.out.exists() and not args.out.is_dir():
+        parser.error(f"--out {args.out}: not a folder")
+    write_foreign_parts(args.out, args.parts, args.seed)
+    print(f"vpp-foreign-parts: {args.parts} parts (seed {args.seed}) in {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

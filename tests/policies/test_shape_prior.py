@@ -132,6 +132,20 @@ def test_the_build_command_writes_a_prior_and_refuses_bad_arguments(motor_dir, t
     assert exit_.value.code == 2
 
 
+def test_a_prior_is_built_from_a_folder_of_a_users_parts_in_their_units(tmp_path, capsys):
+    from agents.evaluation.foreign_parts import write_foreign_parts
+
+    folder = write_foreign_parts(tmp_path / "parts", 3, seed=4)  # millimetre STLs
+    out = tmp_path / "mine.npz"
+    assert main(["--motors", str(folder), "--units", "mm", "--parts", "1", "--samples", "64",
+                 "--out", str(out)]) == 0  # fmt: skip
+    prior = ShapePrior.load(out)
+    assert len(prior.sets) == 6 and prior.sets[0][0].startswith("parts/")
+    with pytest.raises(SystemExit) as exit_:  # millimetres read as metres: 100 m parts
+        main(["--motors", str(folder), "--units", "m", "--parts", "1", "--out", str(out)])
+    assert exit_.value.code == 2 and "units 'm'" in capsys.readouterr().err
+
+
 def test_a_scan_pose_is_matched_to_the_candidate_it_was_taken_from(prior, station):
     """The service knows a scan by the joints and table angle it was taken at: through the
     arm's kinematics it must come back to the candidate the prior proposed."""

@@ -7,6 +7,11 @@ generator settings and the mixed family of returns (``agents.env.conditions``), 
 cached on first use; the suite's held-out parts are never in it.
 
     vpp-build-prior --out runs/prior/shape_prior.npz --parts 10
+    vpp-build-prior --motors my_parts/ --units mm --parts 24 --out runs/prior/my_prior.npz
+
+A folder of a user's own parts (STL, OBJ, PLY, ... one part per file) is split like any folder
+(``agents.env.motors``): the training split builds the library, the held-out split stays for
+``vpp-eval --agent runs/prior/my_prior.npz --motors my_parts/ --split heldout``.
 """
 
 from __future__ import annotations
@@ -19,23 +24,26 @@ from pathlib import Path
 from agents.cell import Cell
 from agents.common.cli_checks import HelpFormatter, add_version, check_output_file, command_args
 from agents.env.actions import ViewRanges
-from agents.env.motors import MotorSet, MotorSetError
+from agents.env.motors import UNITS_TO_M, MotorSet, MotorSetError
 from agents.planning.shape_prior import PriorConfig, ShapePrior
 from agents.scanner import CameraModel
 
 __all__ = ["library_parts", "main"]
 
 
-def library_parts(folders: Sequence[Path], per_folder: int) -> list[tuple[str, object]]:
+def library_parts(
+    folders: Sequence[Path], per_folder: int, units: str = "mm"
+) -> list[tuple[str, object]]:
     """(part id, mesh) of the first ``per_folder`` training parts of each folder; a part's id
-    is ``<folder name>/<motor id>`` (two motorgen runs both have a ``motor_0003``).
+    is ``<folder name>/<motor id>`` (two motorgen runs both have a ``motor_0003``); ``units``:
+    of a folder of mesh files (a motorgen folder is in millimetres whatever it says).
 
     Raises:
         MotorSetError: a folder is missing or has no training part.
     """
     parts = []
     for folder in folders:
-        motors = MotorSet(folder, split="train")
+        motors = MotorSet(folder, split="train", units=units)
         for index in range(min(per_folder, len(motors))):
             parts.append((f"{folder.name}/{motors.entries[index].motor_id}", motors.mesh(index)))
     return parts
@@ -57,6 +65,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="a motorgen directory or a folder of parts (repeatable); default: the "
                         "returns suite's training parts")  # fmt: skip
     p.add_argument("--parts", type=int, default=10, help="training parts per folder")
+    p.add_argument("--units", choices=sorted(UNITS_TO_M), default="mm",
+                   help="length unit of a folder of mesh files (CAD exports: usually mm)")
     p.add_argument("--samples", type=int, default=PriorConfig.n_samples,
                    help="surface samples per part and clamping (a multiple of 8)")  # fmt: skip
     p.add_argument("--out", type=Path, required=True, help="the prior's .npz (its .json beside)")
@@ -75,7 +85,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     check_output_file(parser, "--out", args.out, (".npz",))
     folders = args.motors or _suite_folders(args.parts)
     try:
-        parts = library_parts(folders, args.parts)
+        parts = library_parts(folders, args.parts, args.units)
     except MotorSetError as exc:
         parser.error(f"--motors: {exc}")
     cell, camera = Cell.default(), CameraModel.load()
