@@ -214,7 +214,8 @@ def run_motor(
         said = None if e is None else (e.value_pct, e.low_pct, e.high_pct)
         record_estimate(rows, scans, said)  # the answer estimates the scan just sent
         if answer.done:
-            stopped = done_line(answer.done_reason, said, station.psi, args.goal)
+            stopped = done_line(answer.done_reason, said, station.psi, args.goal,
+                                e is None or e.known_shape)  # fmt: skip
             break
         problem = station.check(answer)
         if problem:
@@ -259,14 +260,19 @@ def record_estimate(
 
 
 def done_line(
-    reason: str | None, said: tuple[float, float, float] | None, true_pct: float, goal_pct: float
-) -> str:
+    reason: str | None, said: tuple[float, float, float] | None, true_pct: float, goal_pct: float,
+    known_shape: bool = True,
+) -> str:  # fmt: skip
     """Why the planner said done, its estimate (value, low, high) beside the simulator's truth,
-    and a loud mark when it stopped below the goal."""
+    a loud mark when it stopped below the goal, and a note when the part does not look like the
+    library's (its estimate is then unsure and its interval wide)."""
     estimate = "" if said is None else ": estimate {:.1f} % [{:.1f}, {:.1f}]".format(*said)
     line = f"done ({reason}){estimate}, true {true_pct:.1f} %"
     if reason == "estimate" and true_pct < goal_pct:
         line += f" -- PREMATURE STOP: the true coverage is below the goal {goal_pct:g} %"
+    if not known_shape:
+        line += ("; the part does not look like the prior's library (known_shape false): a "
+                 "prior of its own family plans and estimates it better (vpp-build-prior)")
     return line
 
 

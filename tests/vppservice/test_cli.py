@@ -66,3 +66,14 @@ def test_the_demo_plays_the_controller_against_the_service_and_writes_its_pictur
     assert any(line.startswith("condition: ") for line in run.stdout.splitlines()), run.stdout
     assert len(record.condition_report["components"]) == 9
     assert "Condition from the scans" in (out / "motor_0000.html").read_text()
+
+
+def test_the_demo_says_a_premature_stop_loudly_and_a_part_unlike_the_library():
+    from vppservice.demo import done_line
+
+    fine = done_line("estimate", (93.0, 91.0, 95.0), 92.5, 90.0)
+    assert fine.startswith("done (estimate)") and "PREMATURE" not in fine and "library" not in fine
+    assert "PREMATURE STOP" in done_line("estimate", (93.0, 91.0, 95.0), 88.0, 90.0)
+    assert "PREMATURE" not in done_line("scan_cap", (80.0, 60.0, 95.0), 88.0, 90.0)
+    unlike = done_line("scan_cap", (80.0, 40.0, 99.0), 93.0, 90.0, known_shape=False)
+    assert "known_shape false" in unlike and "vpp-build-prior" in unlike

@@ -131,7 +131,8 @@ def run_motor(
         said = None if e is None else (e["value_pct"], e["low_pct"], e["high_pct"])
         record_estimate(rows, scans, said)  # the answer estimates the scan just taken
         if answer["done"]:
-            stopped = done_line(answer["done_reason"], said, station.psi, args.goal)
+            stopped = done_line(answer["done_reason"], said, station.psi, args.goal,
+                                e is None or bool(e["known_shape"]))  # fmt: skip
             break
         if not planned.result["executed"]:
             stopped = f"rejected: {planned.result['problem']}"
