@@ -27,10 +27,12 @@ turns it into a value, an interval and a stop bound:
   foreign parts alike, as the fit cannot tell them apart (both 7-12 mm), and the quantiles and
   the stop bound are fitted with the widened sigma,
 - a part whose scans lack surface the best hypothesis says the taken views show (its
-  ``unexplained`` share beyond ``unexplained_ref``, the calibration scans' 90 % quantile)
-  widens sigma by ``widen_per_unexplained`` per unit of excess share: this tells a part of
-  another product from a large motor, which the fit cannot (a motor's library neighbour lies
-  a few millimetres off, a pump's puts a motor's surface where the views saw none).
+  ``unexplained`` share beyond ``unexplained_limit(size)``: the calibration scans' share
+  grows with the part's size, so the limit is the share's line on the size raised by the 90 %
+  quantile of its residuals) widens sigma by ``widen_per_unexplained`` per unit of excess
+  share: this tells a part of another product from a large motor, which the fit cannot (a
+  motor's library neighbour lies a few millimetres off, a pump's puts a motor's surface where
+  the views saw none).
 """
 
 from __future__ import annotations
@@ -83,6 +85,7 @@ class Calibration:
     fit_ref_mm: float = 5.0
     widen_per_mm: float = 1.0
     unexplained_ref: float = 1.0
+    unexplained_per_size: float = 0.0
     widen_per_unexplained: float = 0.0
     size_range: tuple[float, float] = (0.0, 0.0)
     size_ref: float = 0.0
@@ -106,12 +109,20 @@ class Calibration:
         """The normalised residual's quantile at level ``p`` (interpolated, clamped)."""
         return float(np.interp(p, self.levels, self.fits[evidence].z))
 
-    def widening(self, fit_mm: float, unexplained: float = float("nan")) -> float:
+    def unexplained_limit(self, size: float = float("nan")) -> float:
+        """The unexplained share a part of the cloud's ``size`` may show before sigma widens:
+        the calibration scans' share grows with the part's size (a larger motor's nominal-size
+        neighbours leave more of what the views show unexplained), so the limit does too."""
+        return self.unexplained_ref + self.unexplained_per_size * self.clipped_size(size)
+
+    def widening(self, fit_mm: float, unexplained: float = float("nan"),
+                 size: float = float("nan")) -> float:  # fmt: skip
         """The factor on sigma for a part fitted ``fit_mm`` whose views show ``unexplained``
         of the best hypothesis' surface missing (``EstimateFeatures``; 1 within
-        ``fit_ref_mm`` and ``unexplained_ref``, NaN: not known)."""
-        return float(_widening(fit_mm, unexplained, self.fit_ref_mm, self.widen_per_mm,
-                               self.unexplained_ref, self.widen_per_unexplained))  # fmt: skip
+        ``fit_ref_mm`` and ``unexplained_limit(size)``, NaN: not known)."""
+        return float(_widening(fit_mm, unexplained, self.unexplained_limit(size),
+                               self.fit_ref_mm, self.widen_per_mm,
+                               self.widen_per_unexplained))  # fmt: skip
 
     def sigma(self, evidence: str, spread_pct: float, fit_mm: float,
               size: float = float("nan"), standing: float = 0.0,
@@ -122,7 +133,7 @@ class Calibration:
         fit = self.fits[evidence]
         small = max(0.0, self.size_ref - self.clipped_size(size))
         scale = fit.s0 + fit.s1 * spread_pct + fit.s2 * small + fit.s3 * standing
-        return scale * self.widening(fit_mm, unexplained)
+        return scale * self.widening(fit_mm, unexplained, size)
 
     @classmethod
     def load(cls, path: str | Path | None = None) -> Calibration:
@@ -139,7 +150,7 @@ class Calibration:
 
 
 def _widening(
-    fit_mm, unexplained, fit_ref_mm: float, widen_per_mm: float, unexplained_ref: float,
+    fit_mm, unexplained, limit, fit_ref_mm: float, widen_per_mm: float,
     widen_per_unexplained: float,
 ) -> np.ndarray:  # fmt: skip
     """``Calibration.widening`` of scalars or arrays (the fit uses it on its samples)."""
@@ -147,8 +158,22 @@ def _widening(
     by_fit = 1.0 + widen_per_mm * np.where(
         np.isfinite(fit_mm), np.maximum(0.0, fit_mm - fit_ref_mm), 0.0)  # fmt: skip
     by_views = 1.0 + widen_per_unexplained * np.where(
-        np.isfinite(unexplained), np.maximum(0.0, unexplained - unexplained_ref), 0.0)
+        np.isfinite(unexplained), np.maximum(0.0, unexplained - limit), 0.0)
     return by_fit * by_views
+
+
+def _unexplained_limit(share: np.ndarray, size: np.ndarray, quantile: float) -> tuple[float, float]:
+    """(intercept, slope) of the limit on the unexplained share over the (clipped) size: the
+    share's least-squares line on the size, raised by the ``quantile`` of its residuals; a
+    constant limit where the sizes do not vary. (1, 0): no share, no limit."""
+    known = np.isfinite(share)
+    share, size = share[known], size[known]
+    if not len(share):
+        return 1.0, 0.0
+    if np.ptp(size) <= 1e-9:
+        return float(np.quantile(share, quantile)), 0.0
+    (a, b), *_ = np.linalg.lstsq(np.stack([np.ones_like(size), size], axis=1), share, rcond=None)
+    return float(a + np.quantile(share - a - b * size, quantile)), float(b)
 
 
 def _premature_rate(value, sigma, truth, episode, k: float, goal: float) -> float:
@@ -238,9 +263,9 @@ def fit_calibration(
         fit_ref_quantile: the quantile of the calibration fits beyond which sigma widens (and
             at which the value's fit regressor is clipped).
         widen_per_unexplained, unexplained_ref_quantile: sigma's growth per unit of the
-            views' unexplained share beyond that quantile of the calibration scans' shares
-            (tuned, with ``widen_per_mm``, on training and foreign validation parts:
-            ``docs/results.md``).
+            views' unexplained share beyond its limit: the share's line on the size raised by
+            that quantile of the calibration scans' residuals (tuned, with ``widen_per_mm``, on
+            training and foreign validation parts: ``docs/results.md``).
         record: what it was fitted on (kept in the file).
     """
     raw, spread, truth = (np.asarray(samples[k], dtype=float) for k in ("raw", "spread", "truth"))
@@ -260,11 +285,11 @@ def fit_calibration(
     scale = np.stack([np.ones_like(spread), spread, np.maximum(0.0, size_ref - size), standing],
                      axis=1)  # fmt: skip
     unexplained = np.asarray(samples.get("unexplained", np.full(len(raw), np.nan)), float)
-    shares = unexplained[np.isfinite(unexplained)]
-    unexplained_ref = float(np.quantile(shares, unexplained_ref_quantile)) if len(shares) else 1.0
-    widen_per_unexplained = widen_per_unexplained if len(shares) else 0.0
-    widen = _widening(fit_mm, unexplained, fit_ref_mm, widen_per_mm, unexplained_ref,
-                      widen_per_unexplained)  # fmt: skip
+    unexplained_ref, per_size = _unexplained_limit(unexplained, size, unexplained_ref_quantile)
+    if not np.isfinite(unexplained).any():
+        widen_per_unexplained = 0.0
+    widen = _widening(fit_mm, unexplained, unexplained_ref + per_size * size, fit_ref_mm,
+                      widen_per_mm, widen_per_unexplained)  # fmt: skip
     fits = {}
     for name in EVIDENCE:
         at = evidence == name
@@ -274,5 +299,6 @@ def fit_calibration(
                               goal_pct, premature_target)  # fmt: skip
     return Calibration(fits=fits, levels=LEVELS, fit_ref_mm=fit_ref_mm,
                        widen_per_mm=widen_per_mm, unexplained_ref=unexplained_ref,
+                       unexplained_per_size=per_size,
                        widen_per_unexplained=widen_per_unexplained, size_range=size_range,
                        size_ref=size_ref, record=dict(record or {}))  # fmt: skip

@@ -204,7 +204,8 @@ class CoverageEstimator:
         high = float(np.clip(value + c.quantile(f.evidence, 1.0 - alpha) * sigma, 0.0, 100.0))
         stop_low = value - fit.stop_k * _confidence_scale(self.stop.confidence) * sigma
         return CoverageEstimate(value, min(low, value), max(high, value), stop_low, f.scans,
-                                c.widening(f.fit_mm, f.unexplained) < 2.0, f.fit_mm, f.evidence,
+                                c.widening(f.fit_mm, f.unexplained, f.size) < 2.0, f.fit_mm,
+                                f.evidence,
                                 unexplained=f.unexplained)  # fmt: skip
 
     def estimate(

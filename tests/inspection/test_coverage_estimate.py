@@ -228,6 +228,18 @@ def test_surface_the_views_should_have_shown_widens_the_scale_beyond_the_calibra
     # without the share among the samples nothing widens by it
     c = fit_calibration({k: v for k, v in samples.items() if k != "unexplained"})
     assert c.widen_per_unexplained == 0.0
+    # a share that grows with the part's size: the limit grows with it (a larger part of the
+    # family may leave more unexplained), and is the same at the clipped ends
+    size = rng.uniform(-7.0, -5.0, n)
+    share = 0.3 + 0.1 * (size + 6.0) + rng.uniform(-0.05, 0.05, n)
+    c = fit_calibration({**samples, "size": size,
+                         "unexplained": np.where(np.arange(n) % 2, share, np.nan)})  # fmt: skip
+    assert c.unexplained_per_size == pytest.approx(0.1, abs=0.01)
+    assert c.unexplained_limit(-6.0) == pytest.approx(0.34, abs=0.01)  # + the 90 % residual
+    assert c.unexplained_limit(-5.2) - c.unexplained_limit(-6.8) == pytest.approx(0.16, abs=0.02)
+    assert c.unexplained_limit(0.0) == c.unexplained_limit(c.size_range[1])
+    assert c.sigma("views", 1.0, 5.0, -5.2, 0.0, 0.40) == c.sigma("views", 1.0, 5.0, -5.2)
+    assert c.sigma("views", 1.0, 5.0, -6.8, 0.0, 0.40) > 2.0 * c.sigma("views", 1.0, 5.0, -6.8)
 
 
 def test_a_part_of_another_product_is_not_taken_for_a_motor(estimator, motor_dir, tmp_path):
@@ -252,7 +264,8 @@ def test_a_part_of_another_product_is_not_taken_for_a_motor(estimator, motor_dir
     (motor, motor_truth), (pump, pump_truth) = found["motor"], found["pump"]
     assert motor.evidence == pump.evidence == "views"
     assert motor.known and not pump.known, (motor, pump)
-    assert pump.unexplained > estimator.calibration.unexplained_ref > motor.unexplained
+    limit = estimator.calibration.unexplained_limit()  # at the calibration parts' median size
+    assert pump.unexplained > limit + 0.1 and motor.unexplained < limit - 0.1, (pump, motor)
     assert pump.high_pct - pump.low_pct > 2.0 * (motor.high_pct - motor.low_pct)
     assert pump.low_pct <= pump_truth <= pump.high_pct, (pump, pump_truth)
     assert motor.low_pct - 2.0 <= motor_truth <= motor.high_pct + 2.0, (motor, motor_truth)
