@@ -143,7 +143,7 @@ def fit(rows: Sequence[dict[str, Any]], precision: float | None = None) -> Condi
 
 def score(rows: Sequence[dict[str, Any]], model: ConditionModel) -> dict[str, Any]:
     """Precision and recall per tag, over all rows and per condition, of the reports the model
-    makes of the rows' evidence; and how often a component said ``unseen`` was truly unseen."""
+    makes of the rows' evidence; and the share of each condition's rows with a reliable fit."""
     from agents.inspection.condition import decide_tags
 
     said = [decide_tags(r["values"], model) for r in rows]
