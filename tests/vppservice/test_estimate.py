@@ -36,6 +36,9 @@ def test_a_session_reports_its_estimate_each_scan_and_says_done_at_the_goal(live
     for answer, truth in answers[1:]:
         e = answer.coverage_estimate
         assert e.low_pct <= e.value_pct <= e.high_pct and abs(e.value_pct - truth) < 6.0
+        # the session's scans are the prior's candidates: what their views should show is known,
+        # and a motor of the family leaves little of it unexplained
+        assert e.evidence == "views" and 0.0 <= e.unexplained_pct < 50.0 and e.known_shape
     # the session keeps the estimate per scan
     assert [h.coverage_estimate.value_pct for h in history] == values
     assert history[-1].done == last.done
