@@ -32,7 +32,8 @@ turns it into a value, an interval and a stop bound:
   quantile of its residuals) widens sigma by ``widen_per_unexplained`` per unit of excess
   share: this tells a part of another product from a large motor, which the fit cannot (a
   motor's library neighbour lies a few millimetres off, a pump's puts a motor's surface where
-  the views saw none).
+  the views saw none); the quantiles and the stop bound are fitted without this widening, so
+  it only ever widens an interval and delays a stop.
 """
 
 from __future__ import annotations
@@ -288,8 +289,11 @@ def fit_calibration(
     unexplained_ref, per_size = _unexplained_limit(unexplained, size, unexplained_ref_quantile)
     if not np.isfinite(unexplained).any():
         widen_per_unexplained = 0.0
-    widen = _widening(fit_mm, unexplained, unexplained_ref + per_size * size, fit_ref_mm,
-                      widen_per_mm, widen_per_unexplained)  # fmt: skip
+    # the quantiles and the stop bound are fitted with the fit's widening only: the unexplained
+    # share may only add caution where it is beyond its limit, never make every other stop
+    # bolder (fitted with it, stop_k fell from 2.35 to 1.65 and held-out parts played with
+    # other seeds stopped early: docs/results.md)
+    widen = _widening(fit_mm, np.nan, 1.0, fit_ref_mm, widen_per_mm, 0.0)
     fits = {}
     for name in EVIDENCE:
         at = evidence == name
