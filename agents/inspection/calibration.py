@@ -121,9 +121,8 @@ class Calibration:
         """The factor on sigma for a part fitted ``fit_mm`` whose views show ``unexplained``
         of the best hypothesis' surface missing (``EstimateFeatures``; 1 within
         ``fit_ref_mm`` and ``unexplained_limit(size)``, NaN: not known)."""
-        return float(_widening(fit_mm, unexplained, self.unexplained_limit(size),
-                               self.fit_ref_mm, self.widen_per_mm,
-                               self.widen_per_unexplained))  # fmt: skip
+        by_views = _by_views(unexplained, self.unexplained_limit(size), self.widen_per_unexplained)
+        return float(_by_fit(fit_mm, self.fit_ref_mm, self.widen_per_mm) * by_views)
 
     def sigma(self, evidence: str, spread_pct: float, fit_mm: float,
               size: float = float("nan"), standing: float = 0.0,
@@ -150,17 +149,18 @@ class Calibration:
         atomic_write(path, (json.dumps(asdict(self), indent=1) + "\n").encode())
 
 
-def _widening(
-    fit_mm, unexplained, limit, fit_ref_mm: float, widen_per_mm: float,
-    widen_per_unexplained: float,
-) -> np.ndarray:  # fmt: skip
-    """``Calibration.widening`` of scalars or arrays (the fit uses it on its samples)."""
-    fit_mm, unexplained = np.asarray(fit_mm, float), np.asarray(unexplained, float)
-    by_fit = 1.0 + widen_per_mm * np.where(
+def _by_fit(fit_mm, fit_ref_mm: float, widen_per_mm: float) -> np.ndarray:
+    """The fit's factor on sigma, of scalars or arrays (1 within ``fit_ref_mm`` or unknown)."""
+    fit_mm = np.asarray(fit_mm, float)
+    return 1.0 + widen_per_mm * np.where(
         np.isfinite(fit_mm), np.maximum(0.0, fit_mm - fit_ref_mm), 0.0)  # fmt: skip
-    by_views = 1.0 + widen_per_unexplained * np.where(
-        np.isfinite(unexplained), np.maximum(0.0, unexplained - limit), 0.0)
-    return by_fit * by_views
+
+
+def _by_views(unexplained, limit, widen_per_unexplained: float) -> np.ndarray:
+    """The unexplained share's factor on sigma (1 within ``limit`` or unknown)."""
+    unexplained = np.asarray(unexplained, float)
+    return 1.0 + widen_per_unexplained * np.where(
+        np.isfinite(unexplained), np.maximum(0.0, unexplained - limit), 0.0)  # fmt: skip
 
 
 def _unexplained_limit(share: np.ndarray, size: np.ndarray, quantile: float) -> tuple[float, float]:
@@ -293,7 +293,7 @@ def fit_calibration(
     # share may only add caution where it is beyond its limit, never make every other stop
     # bolder (fitted with it, stop_k fell from 2.35 to 1.65 and held-out parts played with
     # other seeds stopped early: docs/results.md)
-    widen = _widening(fit_mm, np.nan, 1.0, fit_ref_mm, widen_per_mm, 0.0)
+    widen = _by_fit(fit_mm, fit_ref_mm, widen_per_mm)
     fits = {}
     for name in EVIDENCE:
         at = evidence == name

@@ -319,11 +319,8 @@ class ShapePrior:
         if len(cloud):
             reach = self.config.seen_reach if reach is None else reach
             seen = self._cloud_seen(hypotheses, cloud, reach).copy()
-        if len(taken):  # only the taken views' rows of each hypothesis' turned masks
-            steps = np.array([hyp.steps for hyp in hypotheses])
-            pose, turn = np.divmod(np.asarray(taken), self.n_turns)
-            rows = pose * self.n_turns + (turn + steps[:, None]) % self.n_turns  # (K, taken)
-            seen |= np.bitwise_or.reduce(self.masks[index[:, None], rows], axis=1)
+        if len(taken):
+            seen |= self._shown(hypotheses, taken)
         viewable = self._viewable[index]
         n_viewable = np.bitwise_count(viewable).sum(axis=-1)
         n_seen = np.bitwise_count(seen & viewable).sum(axis=-1)
@@ -348,13 +345,20 @@ class ShapePrior:
         cloud = np.asarray(points_object, dtype=np.float64).reshape(-1, 3)
         if not len(taken) or not len(cloud):
             return float("nan")
-        pose, turn = np.divmod(np.asarray(taken), self.n_turns)
-        rows = pose * self.n_turns + (turn + hyp.steps) % self.n_turns
-        shown = np.bitwise_or.reduce(self.masks[hyp.index, rows], axis=0)
+        shown = self._shown([hyp], taken)[0]
         explained = np.packbits(self._occupancy(cloud, reach, _digest(cloud)).covers(
             self.placed(hyp)))  # fmt: skip
         n_shown = int(np.bitwise_count(shown).sum())
         return float(np.bitwise_count(shown & ~explained).sum()) / max(n_shown, 1)
+
+    def _shown(self, hypotheses: Sequence[Hypothesis], taken: Sequence[int]) -> np.ndarray:
+        """(K, S / 8) packed: the samples of each hypothesis that the ``taken`` views see (only
+        those rows of its turned masks, ``_turned_masks``)."""
+        index = np.array([hyp.index for hyp in hypotheses])
+        steps = np.array([hyp.steps for hyp in hypotheses])
+        pose, turn = np.divmod(np.asarray(taken), self.n_turns)
+        rows = pose * self.n_turns + (turn + steps[:, None]) % self.n_turns  # (K, taken)
+        return np.bitwise_or.reduce(self.masks[index[:, None], rows], axis=1)
 
     def _cloud_seen(
         self, hypotheses: Sequence[Hypothesis], cloud: np.ndarray, reach: int
