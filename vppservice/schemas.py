@@ -299,15 +299,17 @@ class CoverageEstimateOut(BaseModel):
     scans: int = Field(description="scans the estimate is about")
     known_shape: bool = Field(description="the part resembles the library (else the interval "
                               "is widened: a part of another product)")  # fmt: skip
-    evidence: Literal["views", "cloud"] = Field(
-        description="views: every scan from one of the prior's candidate views; cloud: only "
-        "what the cloud explains (off-grid views: a wider interval)")
+    evidence: Literal["views", "rays", "cloud"] = Field(
+        description="views: every scan from one of the prior's candidate views; rays: some "
+        "scan off them, what it showed of each library part ray cast from its pose; cloud: "
+        "only what the cloud explains (a prior without meshes, scans without poses: a wider "
+        "interval)")
     fit_mm: float | None = Field(
         description="how far the cloud lies from the best library part [mm] (None: no cloud)")
     unexplained_pct: float | None = Field(
         default=None, description="share of the surface the best library part shows to the "
         "views taken that the cloud lacks [%]: high for a part of another product, which "
-        "widens the interval (None: no cloud, or views off the prior's candidates)")
+        "widens the interval (None: no cloud, or cloud evidence)")
 
 
 class NextViewResponse(BaseModel):

@@ -50,15 +50,19 @@ def collect(
     skip: int = 0,
 ) -> dict[str, np.ndarray]:
     """Per scan: ``raw``, ``spread``, ``fit_mm``, ``size``, ``standing``, ``unexplained``,
-    ``truth``, ``voxels``, ``scan``, ``episode``, ``group`` (the condition), ``agent`` and
-    ``evidence``; on the parts ``skip`` to ``skip + parts - 1`` of each condition."""
+    ``truth``, ``voxels``, ``scan``, ``episode``, ``group`` (the condition), ``agent``,
+    ``evidence`` and ``primary``; on the parts ``skip`` to ``skip + parts - 1`` of each
+    condition. A scan read with ``rays`` evidence (off the prior's candidates, ray cast) is
+    read again as a prior without meshes reads it (``cloud`` evidence, ``primary`` False), so
+    that both evidences are calibrated on the same episodes."""
     from agents.env import make_env
     from agents.evaluation.planners import make_planner
 
     rows: dict[str, list] = {k: [] for k in ("raw", "spread", "fit_mm", "size", "standing",
                                              "unexplained", "truth", "voxels",
                                              "scan", "episode", "group", "agent",
-                                             "evidence")}  # fmt: skip
+                                             "evidence", "primary")}  # fmt: skip
+    blind = CoverageEstimator(estimator.prior.without_sight(), estimator.calibration)
     episode = 0
     artefacts = (env_kwargs or {}).get("artefacts", "none")
     for name in conditions:
@@ -88,17 +92,23 @@ def collect(
                         continue
                     cloud = u.cloud()
                     f = estimator.features(cloud, u.scans, u.T_object_scans, u.cell)
-                    for key, value in (("raw", f.raw_pct), ("spread", f.spread_pct),
-                                       ("fit_mm", f.fit_mm), ("size", f.size),
-                                       ("standing", f.standing),
-                                       ("unexplained", f.unexplained),
-                                       ("truth", u.psi),
-                                       ("voxels", len(cloud)), ("scan", u.scans),
-                                       ("episode", episode),
-                                       ("group", name if artefacts == "none"
-                                        else f"{name}+{artefacts}"),
-                                       ("agent", agent), ("evidence", f.evidence)):  # fmt: skip
-                        rows[key].append(value)
+                    readings = [(f, True)]
+                    if f.evidence == "rays":
+                        again = blind.features(cloud, u.scans, u.T_object_scans, u.cell)
+                        readings.append((again, False))
+                    for f, primary in readings:
+                        for key, value in (("raw", f.raw_pct), ("spread", f.spread_pct),
+                                           ("fit_mm", f.fit_mm), ("size", f.size),
+                                           ("standing", f.standing),
+                                           ("unexplained", f.unexplained),
+                                           ("truth", u.psi),
+                                           ("voxels", len(cloud)), ("scan", u.scans),
+                                           ("episode", episode),
+                                           ("group", name if artefacts == "none"
+                                            else f"{name}+{artefacts}"),
+                                           ("agent", agent), ("evidence", f.evidence),
+                                           ("primary", primary)):  # fmt: skip
+                            rows[key].append(value)
                 episode += 1
             env.close()
     return {k: np.asarray(v) for k, v in rows.items()}
@@ -112,6 +122,7 @@ def merge_samples(paths: Sequence[Path]) -> dict[str, np.ndarray]:
         with np.load(path, allow_pickle=False) as run:
             part = {k: run[k] for k in run.files}
         part["episode"] = part["episode"] + offset
+        part.setdefault("primary", np.ones(len(part["episode"]), dtype=bool))  # older files
         offset = int(part["episode"].max()) + 1
         for k, v in part.items():
             merged.setdefault(k, []).append(v)
@@ -208,7 +219,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     tuned = {k: v[default] for k, v in samples.items()} if default.any() else samples
     record = {
         "command": f"vpp-calibrate-estimate {command_args(argv)}",
-        "scans": len(samples["truth"]),
+        "scans": int(samples["primary"].sum()),
         "episodes": len(np.unique(samples["episode"])),
         "conditions": sorted(set(samples["group"].tolist())),
         "agents": sorted(set(samples["agent"].tolist())),

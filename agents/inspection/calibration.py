@@ -52,9 +52,12 @@ __all__ = ["CALIBRATION_FILE", "EVIDENCE", "Calibration", "Fit", "fit_calibratio
 
 CALIBRATION_FILE = "coverage_calibration.json"
 # what the raw estimate rests on: "views" when every scan was taken from one of the prior's
-# candidate views (what each hypothesis shows from them is known), "cloud" otherwise (only which
-# of a hypothesis' samples the cloud explains: noisier, so calibrated apart and wider)
-EVIDENCE = ("views", "cloud")
+# candidate views (what each hypothesis shows from them is rendered), "rays" when some scan was
+# off them and what it showed of each hypothesis was ray cast on its mesh (another planner's
+# views: calibrated apart, on those planners' episodes), "cloud" when that is not known (a prior
+# without meshes, scans without poses: only which of a hypothesis' samples the cloud explains,
+# noisier, so calibrated apart and wider)
+EVIDENCE = ("views", "rays", "cloud")
 # the quantile levels stored (interpolated between): wide enough for a 98 % interval
 LEVELS = (0.005, 0.01, 0.02, 0.025, 0.05, 0.1, 0.25, 0.5, 0.75, 0.9, 0.95, 0.975, 0.98, 0.99,
           0.995)  # fmt: skip
@@ -79,7 +82,9 @@ class Calibration:
     """Per evidence (``EVIDENCE``) its ``Fit``; the foreign-part widening; the calibration parts'
     sizes (``size_range``: 2-98 %, ``size_ref``: median; ln m^3); ``record`` says what it was
     fitted on (and the tuned model-free stops, ``fixed_n`` and ``change_pct``). A file written
-    before the size was a regressor (six coefficients) reads as one without it."""
+    before the size was a regressor (six coefficients) reads as one without it; one without a
+    ``rays`` fit (before off-grid scans were ray cast) has the estimate read them as before,
+    from the cloud alone."""
 
     fits: dict[str, Fit] = field(default_factory=lambda: {e: Fit() for e in EVIDENCE})
     levels: tuple[float, ...] = LEVELS
@@ -256,7 +261,8 @@ def fit_calibration(
             ``size`` (``coverage.cloud_size``; without it the size has no part) and
             ``standing`` (the hypotheses' weight on standing clampings; without it 0) and
             ``unexplained`` (``EstimateFeatures.unexplained``, NaN where not known; without
-            it the views' unexplained surface widens nothing).
+            it the views' unexplained surface widens nothing) and ``primary`` (False on a
+            second reading of a scan already in the samples; without it all are first).
         goal_pct: the goal the stop bound is tuned for.
         premature_target: the largest premature-stop share allowed on any group.
         widen_per_mm: sigma's growth per mm of fit beyond ``fit_ref_quantile`` of the
@@ -273,9 +279,12 @@ def fit_calibration(
     fit_mm, scans = np.asarray(samples["fit_mm"], float), np.asarray(samples["scan"], float)
     episode, group = np.asarray(samples["episode"]), np.asarray(samples["group"])
     evidence = np.asarray(samples["evidence"])
-    fit_ref_mm = float(np.quantile(fit_mm[np.isfinite(fit_mm)], fit_ref_quantile))
+    # a scan read twice (an off-grid scan's "rays" reading and, for priors without meshes, its
+    # "cloud" one) counts once in what is pooled over all scans
+    primary = np.asarray(samples.get("primary", np.ones(len(raw), dtype=bool)), dtype=bool)
+    fit_ref_mm = float(np.quantile(fit_mm[primary & np.isfinite(fit_mm)], fit_ref_quantile))
     size = np.asarray(samples.get("size", np.full(len(raw), np.nan)), dtype=float)
-    known = size[np.isfinite(size)]
+    known = size[primary & np.isfinite(size)]
     size_range, size_ref = (0.0, 0.0), 0.0
     if len(known) >= 10:
         lo, ref, hi = np.quantile(known, [0.02, 0.5, 0.98])
@@ -286,7 +295,11 @@ def fit_calibration(
     scale = np.stack([np.ones_like(spread), spread, np.maximum(0.0, size_ref - size), standing],
                      axis=1)  # fmt: skip
     unexplained = np.asarray(samples.get("unexplained", np.full(len(raw), np.nan)), float)
-    unexplained_ref, per_size = _unexplained_limit(unexplained, size, unexplained_ref_quantile)
+    # the limit is the rendered views' (what it was chosen on, docs/results.md): the ray-cast
+    # scans' shares follow it (calibration scans: median 0.25 | 0.26, 90 % 0.53 | 0.53)
+    rendered = primary & (evidence == "views")
+    unexplained_ref, per_size = _unexplained_limit(unexplained[rendered], size[rendered],
+                                                   unexplained_ref_quantile)  # fmt: skip
     if not np.isfinite(unexplained).any():
         widen_per_unexplained = 0.0
     # the quantiles and the stop bound are fitted with the fit's widening only: the unexplained

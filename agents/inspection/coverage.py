@@ -43,8 +43,8 @@ class EstimateFeatures(NamedTuple):
     (``cloud_size``; NaN: unknown), the hypotheses' weight on a standing clamping (0-1: a
     standing part is read less surely, its hidden bore and ends vary most between parts) and
     the best hypothesis' share of the surface the taken views show that the cloud lacks
-    (``ShapePrior.unexplained_share``, 0-1; NaN with "cloud" evidence: which surface an
-    off-grid view shows is not known)."""
+    (``ShapePrior.unexplained_share``, 0-1; NaN with "cloud" evidence: which surface the
+    scans showed is not known)."""
 
     raw_pct: float
     spread_pct: float
@@ -170,17 +170,21 @@ class CoverageEstimator:
         if scans < 1 or not len(cloud):
             return EstimateFeatures(0.0, 0.0, float("nan"), scans)
         hypotheses = self.prior.hypotheses(cloud)
-        taken = []
-        if cell is not None and len(T_object_scans):
-            taken = self.prior.nearest_views(cell, p_object_centre(cloud), T_object_scans)
+        seen = None
+        if cell is not None and len(T_object_scans) >= scans:
+            seen = self.prior.scans_shown(hypotheses, cell, p_object_centre(cloud),
+                                          T_object_scans)  # fmt: skip
+        if seen is not None and seen[1] and "rays" not in self.calibration.fits:
+            seen = None  # a calibration fitted before off-grid scans were ray cast
         unexplained = float("nan")
-        if len(taken) >= scans:  # every scan from a candidate: what each hypothesis saw is known
-            own = self.prior.seen_fractions(hypotheses, cloud, taken)
-            evidence = "views"
+        if seen is not None:  # what each scan showed of each hypothesis is known
+            shown, cast = seen
+            own = self.prior.seen_fractions(hypotheses, cloud, shown)
+            evidence = "rays" if cast else "views"
             # in the cloud-only reach: within it a part of the family lacks little
-            unexplained = self.prior.unexplained_share(hypotheses[0], cloud, taken, CLOUD_REACH)
-        else:  # off the candidates: only what the cloud explains, in a wider neighbourhood
-            own = self.prior.seen_fractions(hypotheses, cloud, (), reach=CLOUD_REACH)
+            unexplained = self.prior.unexplained_share(hypotheses[0], cloud, shown[0], CLOUD_REACH)
+        else:  # a scan off the candidates, a prior without meshes: only what the cloud explains
+            own = self.prior.seen_fractions(hypotheses, cloud, None, reach=CLOUD_REACH)
             evidence = "cloud"
         own = 100.0 * own
         w = np.array([h.weight for h in hypotheses])

@@ -2,14 +2,19 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
+from agents.common.assets import asset_path
+
 from agents.env import make_env
 from agents.env.actions import View
+from agents.env.observation import p_object_centre
 from agents.evaluation.planners import make_planner
 from agents.inspection import Calibration, CoverageEstimator, StopConfig, stop_decision
-from agents.inspection.calibration import Fit, fit_calibration
+from agents.inspection.calibration import CALIBRATION_FILE, Fit, fit_calibration
 from agents.inspection.coverage import _quantiles, cloud_size
 
 
@@ -56,16 +61,33 @@ def test_a_part_whose_far_side_was_never_seen_is_not_declared_done(estimator, mo
     assert estimate.low_pct - 2.0 <= truth <= estimate.high_pct + 2.0, (estimate, truth)
 
 
-def test_off_the_candidates_only_the_cloud_counts_and_the_interval_is_wider(estimator, motor_dir):
+def test_off_the_candidates_the_scans_are_ray_cast_and_without_meshes_the_cloud_counts(
+    estimator, motor_dir
+):
+    """Three scans off the candidates' grid (as a PPO policy takes them): with the prior's
+    meshes what each showed of each hypothesis is ray cast ("rays" evidence, near the truth);
+    the same prior without them (format 2) has only the cloud and a wider interval."""
+    from agents.planning.shape_prior import ShapePrior
+
     env = make_env(motors=str(motor_dir), split="all", n_samples=4000, end_at_goal=False,
                    turntable="absolute")  # fmt: skip
     u = env.unwrapped
     env.reset(seed=0, options={"motor_index": 0})
-    for phi, theta in ((70, 30), (90, 45), (110, 30)):
-        env.step(u.action_for(View(phi, theta, 0.6, 0.0)))
-    cloud_only = estimator.estimate(u.cloud(), u.scans, u.T_object_scans, u.cell)
+    for phi, theta, turn in ((70, 30, 15.0), (90, 45, 135.0), (110, 30, 255.0)):
+        env.step(u.action_for(View(phi, theta, 0.6, turn)))
+    cloud, scans, poses, truth = u.cloud(), u.scans, u.T_object_scans, u.psi
+    p = estimator.prior
+    assert p.nearest_views(u.cell, p_object_centre(cloud), poses) == []  # between table steps
+    seen = estimator.estimate(cloud, scans, poses, u.cell)
+    old = ShapePrior(p.config, p.points, p.masks, p.fields, p.sets, p.views, p.seat, p.camera)
+    cloud_only = CoverageEstimator(old, estimator.calibration).estimate(cloud, scans, poses,
+                                                                        u.cell)  # fmt: skip
     env.close()
+    assert seen.evidence == "rays" and np.isfinite(seen.unexplained)
+    assert abs(seen.value_pct - truth) < 4.0 and seen.low_pct <= truth <= seen.high_pct, (
+        seen, truth)  # fmt: skip
     assert cloud_only.evidence == "cloud" and not estimator.done(cloud_only).done
+    assert cloud_only.high_pct - cloud_only.low_pct > seen.high_pct - seen.low_pct
     c = estimator.calibration
     assert c.sigma("cloud", 1.0, 4.0) > c.sigma("views", 1.0, 4.0)
 
@@ -108,9 +130,9 @@ def test_the_calibration_recovers_a_known_bias_and_meets_its_stop_target():
                 ("fit_mm", 3.0),
                 ("truth", truth[k]),
                 ("episode", e),
-                ("group", e % 3),
+                ("group", (e // 3) % 3),
                 ("scan", k + 1),
-                ("evidence", ("views", "cloud")[e % 2]),
+                ("evidence", ("views", "rays", "cloud")[e % 3]),
             ):
                 rows[key].append(value)
     c = fit_calibration({k: np.asarray(v) for k, v in rows.items()}, premature_target=0.01)
@@ -123,6 +145,47 @@ def test_the_calibration_recovers_a_known_bias_and_meets_its_stop_target():
     assert wider == pytest.approx(1.0 + 4.0 * c.widen_per_mm) and wider > 1.2
     with pytest.raises(ValueError, match="evidence"):
         fit_calibration({k: np.asarray(v)[:12] for k, v in rows.items()})
+
+
+def test_a_second_reading_of_a_scan_counts_once_in_what_is_pooled():
+    """An off-grid scan is read with ``rays`` and again, as a prior without meshes reads it,
+    with ``cloud`` (``primary`` False): the pooled fit reference is the scans' own, and the
+    unexplained share's limit is the rendered views' alone."""
+    rng = np.random.default_rng(1)
+    n = 600
+    evidence = np.array(["views", "rays"] * (n // 2))
+    base = {"raw": rng.uniform(20, 95, n), "spread": rng.uniform(0.5, 3.0, n),
+            "fit_mm": np.where(evidence == "views", 4.0, 6.0), "truth": rng.uniform(20, 95, n),
+            "episode": np.arange(n) // 10, "group": (np.arange(n) // 10) % 3,
+            "scan": np.arange(n) % 10 + 1, "evidence": evidence,
+            "unexplained": np.where(evidence == "views", 0.2, 0.6),
+            "primary": np.ones(n, dtype=bool)}  # fmt: skip
+    again = {**base, "evidence": np.full(n, "cloud"), "fit_mm": np.full(n, 20.0),
+             "primary": np.zeros(n, dtype=bool)}  # fmt: skip
+    again["episode"] = base["episode"] + n
+    both = {k: np.concatenate([base[k], again[k]]) for k in base}
+    once = fit_calibration({**both, "primary": np.ones(2 * n, dtype=bool)})
+    c = fit_calibration(both)
+    assert c.fit_ref_mm == pytest.approx(5.0) and once.fit_ref_mm > 5.0
+    assert c.unexplained_limit() == pytest.approx(0.2)
+
+
+def test_a_calibration_without_a_rays_fit_reads_off_grid_scans_from_the_cloud(
+    estimator, motor_dir, tmp_path
+):
+    raw = json.loads(asset_path("inspection", CALIBRATION_FILE).read_text())
+    del raw["fits"]["rays"]
+    (tmp_path / "old.json").write_text(json.dumps(raw))
+    old = CoverageEstimator(estimator.prior, Calibration.load(tmp_path / "old.json"))
+    env = make_env(motors=str(motor_dir), split="all", n_samples=4000, end_at_goal=False,
+                   turntable="absolute")  # fmt: skip
+    u = env.unwrapped
+    env.reset(seed=0, options={"motor_index": 0})
+    env.step(u.action_for(View(80, 40, 0.6, 15.0)))  # between the candidates' table steps
+    args = (u.cloud(), u.scans, u.T_object_scans, u.cell)
+    env.close()
+    assert estimator.estimate(*args).evidence == "rays"
+    assert old.estimate(*args).evidence == "cloud"
 
 
 def test_the_shipped_calibration_loads_and_names_what_it_was_fitted_on():
@@ -171,7 +234,7 @@ def test_the_calibration_corrects_a_size_bias_and_is_less_sure_of_small_and_stan
                                ("size", size), ("standing", standing), ("truth", truth[k]),
                                ("episode", e),
                                ("group", e % 4), ("scan", k + 1),
-                               ("evidence", ("views", "cloud")[e % 2])):  # fmt: skip
+                               ("evidence", ("views", "rays", "cloud")[e % 3])):  # fmt: skip
                 rows[key].append(value)
     c = fit_calibration({k: np.asarray(v) for k, v in rows.items()}, premature_target=0.02)
     assert c.size_range[0] < c.size_ref < c.size_range[1]
@@ -215,7 +278,8 @@ def test_surface_the_views_should_have_shown_widens_the_scale_beyond_the_calibra
     samples = {"raw": truth + rng.normal(0.0, 2.0, n), "spread": rng.uniform(0.5, 3.0, n),
                "fit_mm": np.full(n, 5.0), "truth": truth, "episode": np.arange(n) // 10,
                "group": np.zeros(n, int), "scan": np.arange(n) % 10 + 1,
-               "evidence": np.where(np.arange(n) % 2, "views", "cloud"),
+               "evidence": np.where(np.arange(n) % 2, "views",
+                                    np.where(np.arange(n) % 4, "cloud", "rays")),
                "unexplained": np.where(np.arange(n) % 2, rng.uniform(0.1, 0.5, n), np.nan)}
     c = fit_calibration(samples, widen_per_unexplained=10.0)
     assert c.unexplained_ref == pytest.approx(0.46, abs=0.02)  # the 90 % quantile of U(0.1, 0.5)

@@ -8,11 +8,13 @@ from typing import Any, NamedTuple
 from agents.baselines.setcover import SetCoverGrid
 from agents.env.placement import POSES
 
-__all__ = ["FORMAT", "Hypothesis", "PriorConfig"]
+__all__ = ["FORMAT", "READABLE_FORMATS", "Hypothesis", "PriorConfig"]
 
 
-# the arrays and keys a prior's files hold; format 1 had no distance fields
-FORMAT = 2
+# the arrays and keys a prior's files hold; format 1 had no distance fields, format 2 no meshes
+# (still read: its off-grid scans count only what the cloud explains)
+FORMAT = 3
+READABLE_FORMATS = (2, 3)
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,6 @@
 """The default planner's prior, built at first use instead of stored in git.
 
-The prior is a generated file (7.9 MB): its recipe is fixed here (the returns suite's nominal and
+The prior is a generated file (10 MB): its recipe is fixed here (the returns suite's nominal and
 mixed training parts, ``PARTS_PER_FOLDER`` each, ``PriorConfig()``), so it is rebuilt, not
 downloaded: at first use into the user cache (``cache_dir("policies")``, about 1-2 min on one core,
 with progress on stderr) and at image build (``Dockerfile``). One process builds while the others
@@ -47,15 +47,27 @@ def default_prior_path(directory: Path | None = None) -> Path:
     """
     directory = directory or cache_dir("policies")
     path = directory / f"{NAME}.npz"
-    if path.is_file() and path.with_suffix(".json").is_file():
+    if _current(path):
         verify_default_prior(path)
         return path
     directory.mkdir(parents=True, exist_ok=True)
     with open(directory / f".{NAME}.lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)  # another process may be building it: wait for it
-        if not (path.is_file() and path.with_suffix(".json").is_file()):
+        if not _current(path):
             build_default_prior(path)
     return path
+
+
+def _current(path: Path) -> bool:
+    """Whether a built default prior is there in this motorvpp's format (one an older motorvpp
+    built, without meshes, is rebuilt: the recipe is the same, the file holds more)."""
+    from agents.planning.shape_prior.config import FORMAT
+
+    try:
+        record = json.loads(path.with_suffix(".json").read_text())
+        return path.is_file() and record.get("format") == FORMAT
+    except (OSError, ValueError, AttributeError):
+        return False
 
 
 def build_default_prior(path: Path, check: bool = True) -> dict[str, Any]:

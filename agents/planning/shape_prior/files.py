@@ -18,8 +18,9 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from agents.env.actions import View
-from agents.planning.shape_prior.config import FORMAT, PriorConfig
+from agents.planning.shape_prior.config import FORMAT, READABLE_FORMATS, PriorConfig
 from agents.planning.shape_prior.fields import DistanceFields
+from agents.planning.shape_prior.sight import PriorMeshes
 from agents.policies.errors import PolicyError
 from motorgen.export import atomic_write
 
@@ -37,6 +38,11 @@ class PriorContents(NamedTuple):
     views: Sequence[View]
     seat: np.ndarray
     camera: str
+    meshes: PriorMeshes | None = None
+
+
+_MESH_ARRAYS = {"mesh_vertices": "vertices", "mesh_faces": "faces", "mesh_sizes": "sizes",
+                "normals": "normals"}  # fmt: skip
 
 
 def save_prior(prior: PriorContents, path: Path, extra: dict[str, Any]) -> None:
@@ -44,9 +50,11 @@ def save_prior(prior: PriorContents, path: Path, extra: dict[str, Any]) -> None:
     written atomically."""
     arrays = {"points": prior.points, "masks": prior.masks, "field": prior.fields.values,
               "field_origin": prior.fields.origin, "field_shape": prior.fields.shape}  # fmt: skip
+    if prior.meshes is not None:
+        arrays.update({name: getattr(prior.meshes, f) for name, f in _MESH_ARRAYS.items()})
     atomic_write(path, _npz_bytes(arrays))
     record = {
-        "format": FORMAT,
+        "format": FORMAT if prior.meshes is not None else 2,
         "config": asdict(prior.config),
         "sets": prior.sets,
         "views": [list(v) for v in prior.views],
@@ -67,14 +75,18 @@ def load_prior(path: str | Path) -> PriorContents:
     path = Path(path)
     try:
         record = json.loads(path.with_suffix(".json").read_text())
-        if record.get("format") != FORMAT:
-            found = record.get("format")
+        found = record.get("format")
+        if found not in READABLE_FORMATS:
+            readable = list(READABLE_FORMATS)
             raise PolicyError(f"{path}: shape prior format {found!r}, this motorvpp reads "
-                              f"{FORMAT}: rebuild it (vpp-build-prior)")  # fmt: skip
+                              f"{readable}: rebuild it (vpp-build-prior)")  # fmt: skip
         with np.load(path, allow_pickle=False) as arrays:
             points, masks = arrays["points"], arrays["masks"]
             fields = DistanceFields(arrays["field"], arrays["field_origin"],
                                     arrays["field_shape"])  # fmt: skip
+            meshes = None
+            if found >= 3:
+                meshes = PriorMeshes(**{f: arrays[name] for name, f in _MESH_ARRAYS.items()})
         config = PriorConfig.from_dict(record["config"])
         views = [View(*v) for v in record["views"]]
         sets = record["sets"]
@@ -93,8 +105,11 @@ def load_prior(path: str | Path) -> PriorContents:
     ):
         raise PolicyError(f"{path}: arrays {points.shape} / {masks.shape} / fields "
                           f"{fields.shape.shape} do not fit its json")  # fmt: skip
+    if meshes is not None and not meshes.consistent(n_groups, config.n_samples):
+        raise PolicyError(f"{path}: its meshes ({meshes.sizes.shape[0]} groups, normals "
+                          f"{meshes.normals.shape}) do not fit its {n_groups} groups")  # fmt: skip
     return PriorContents(config, points, masks, fields, sets, views, np.array(record["seat"]),
-                         record["camera"])  # fmt: skip
+                         record["camera"], meshes)  # fmt: skip
 
 
 def _npz_bytes(arrays: dict[str, np.ndarray]) -> bytes:

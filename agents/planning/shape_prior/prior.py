@@ -54,6 +54,7 @@ from agents.env.placement import Placement
 from agents.planning.shape_prior.config import Hypothesis, PriorConfig
 from agents.planning.shape_prior.fields import CoarseScreen, DistanceFields, Occupancy, in_grid
 from agents.planning.shape_prior.files import PriorContents, load_prior, save_prior
+from agents.planning.shape_prior.sight import PriorMeshes, PriorSight
 from agents.policies.errors import PolicyError
 from agents.scanner import CameraModel
 from agents.scanner.coverage import Coverage
@@ -86,6 +87,9 @@ class ShapePrior:
         views: the V candidate views (absolute table angles).
         seat: the 4x4 T_turntable_object0 it was rendered for.
         camera: the scanner model's name.
+        meshes: the part-and-pose meshes and the samples' normals (``sight``: what a hypothesis
+            shows from a scan off the candidates); None for a prior of format 2, whose
+            off-grid scans count only what the cloud explains.
     """
 
     def __init__(
@@ -98,8 +102,10 @@ class ShapePrior:
         views: Sequence[View],
         seat: np.ndarray,
         camera: str,
+        meshes: PriorMeshes | None = None,
     ) -> None:
         self.config = config
+        self.meshes = meshes
         self.points = np.asarray(points, dtype=np.float32)
         self.masks = np.asarray(masks, dtype=np.uint8)
         self.fields = fields
@@ -158,7 +164,7 @@ class ShapePrior:
         """
         config = config or PriorConfig()
         views = config.grid.views_in(ranges)
-        points, masks, sets = [], [], []
+        points, masks, sets, meshes, normals = [], [], [], [], []
         todo = list(itertools.product(parts, config.poses, config.sub_yaws_deg))
         for (part_id, mesh), pose, yaw in tqdm(todo, desc="shape prior", unit="clamping"):
             placement = Placement(yaw_deg=yaw, pose=pose)
@@ -169,18 +175,23 @@ class ShapePrior:
             seen = [coverage.visible_mask(T_object_camera(cell, v, centre)) for v in views]
             if yaw == config.sub_yaws_deg[0]:  # the part-and-pose's samples, back at yaw 0
                 points.append((coverage.points @ _rz(yaw)).astype(np.float32))
+                normals.append(coverage.normals @ _rz(yaw))
+                unturned = placed.copy()
+                unturned.vertices = placed.vertices @ _rz(yaw)
+                meshes.append(unturned)
             masks.append(np.packbits(np.asarray(seen, dtype=bool), axis=1))
             sets.append((part_id, pose, float(yaw)))
         fields = DistanceFields.of(np.stack(points), config.field_voxel_m, config.fit_clip_m)
         seat = cell.config.layout.T_turntable_object0
+        sight = PriorMeshes.of(meshes, np.stack(normals))
         return cls(config, np.stack(points), np.stack(masks), fields, sets, views,
-                   np.asarray(seat), camera.name)  # fmt: skip
+                   np.asarray(seat), camera.name, sight)  # fmt: skip
 
     def save(self, path: Path, extra: dict[str, Any]) -> None:
         """``<name>.npz`` (arrays) and ``<name>.json`` (config, sets, views, ``extra``), both
         written atomically (``files.save_prior``)."""
         contents = PriorContents(self.config, self.points, self.masks, self.fields, self.sets,
-                                 self.views, self.seat, self.camera)  # fmt: skip
+                                 self.views, self.seat, self.camera, self.meshes)  # fmt: skip
         save_prior(contents, path, extra)
 
     @classmethod
@@ -306,12 +317,13 @@ class ShapePrior:
         self,
         hypotheses: Sequence[Hypothesis],
         points_object: np.ndarray,
-        taken: Sequence[int],
+        shown: np.ndarray | None,
         reach: int | None = None,
     ) -> np.ndarray:
         """(K,) the share of each hypothesis' viewable samples (those some candidate sees) that
-        the cloud explains or a taken view sees: each hypothesis' own coverage, the basis of the
-        coverage estimate (``agents.inspection``). ``reach``: the cloud's seen-voxel reach
+        the cloud explains or a scan shows: each hypothesis' own coverage, the basis of the
+        coverage estimate (``agents.inspection``). ``shown``: (K, S / 8) packed, what the scans
+        show of each (``scans_shown``), or None; ``reach``: the cloud's seen-voxel reach
         (default: the prior's ``seen_reach``)."""
         cloud = np.asarray(points_object, dtype=np.float64).reshape(-1, 3)
         index = np.array([hyp.index for hyp in hypotheses])
@@ -319,41 +331,81 @@ class ShapePrior:
         if len(cloud):
             reach = self.config.seen_reach if reach is None else reach
             seen = self._cloud_seen(hypotheses, cloud, reach).copy()
-        if len(taken):
-            seen |= self._shown(hypotheses, taken)
+        if shown is not None:
+            seen |= shown
         viewable = self._viewable[index]
         n_viewable = np.bitwise_count(viewable).sum(axis=-1)
         n_seen = np.bitwise_count(seen & viewable).sum(axis=-1)
         return n_seen / np.maximum(n_viewable, 1)
 
     def unexplained_share(
-        self, hyp: Hypothesis, points_object: np.ndarray, taken: Sequence[int], reach: int
+        self, hyp: Hypothesis, points_object: np.ndarray, shown: np.ndarray, reach: int
     ) -> float:
-        """The share of ``hyp``'s samples that the taken views see and no cloud point explains
+        """The share of ``hyp``'s samples that the scans show and no cloud point explains
         within ``reach`` voxels: surface the hypothesis says the scans should have shown and
         they did not. Low for a part of the library's family (its best hypotheses lie a few
         millimetres off), high for a part of another product, whose best explanation still
-        puts a motor's surface where the views looked (docs/results.md). NaN without a taken
-        view or a cloud.
+        puts a motor's surface where the views looked (docs/results.md). NaN without a cloud.
 
         Args:
             hyp: the hypothesis (the best of ``hypotheses``).
             points_object: (M, 3) the cloud in the object frame [m].
-            taken: indices (into ``views``) of the views scanned so far.
+            shown: (S / 8,) packed, what the scans show of ``hyp`` (a row of ``scans_shown``).
             reach: the cloud's seen-voxel reach.
         """
         cloud = np.asarray(points_object, dtype=np.float64).reshape(-1, 3)
-        if not len(taken) or not len(cloud):
+        if not len(cloud):
             return float("nan")
-        shown = self._shown([hyp], taken)[0]
         explained = np.packbits(self._occupancy(cloud, reach, _digest(cloud)).covers(
             self.placed(hyp)))  # fmt: skip
         n_shown = int(np.bitwise_count(shown).sum())
         return float(np.bitwise_count(shown & ~explained).sum()) / max(n_shown, 1)
 
+    def scans_shown(
+        self,
+        hypotheses: Sequence[Hypothesis],
+        cell: Cell,
+        centre: np.ndarray,
+        T_object_scans: Sequence[np.ndarray],
+    ) -> tuple[np.ndarray, int] | None:
+        """(K, S / 8) packed: the samples of each hypothesis that the scans show, and how many
+        scans were ray cast. A scan from a candidate (``nearest_views``) reads its rendered
+        masks; one off the grid is ray cast on the hypothesis' mesh from its own pose
+        (``sight``). None when a scan is off the grid and the prior has no meshes (format 2):
+        what it showed is not known."""
+        matched = self._matches(cell, centre, T_object_scans)
+        off = [T for T, m in zip(T_object_scans, matched, strict=True) if m is None]
+        if off and self.sight is None:
+            return None
+        shown = self._shown(hypotheses, [m for m in matched if m is not None])
+        for k, hyp in enumerate(hypotheses):
+            group, yaw = hyp.index // self.n_sub, self.yaw_deg(hyp)
+            for T in off:
+                shown[k] |= self.sight.shown(group, yaw, T)
+        return shown, len(off)
+
+    def without_sight(self) -> ShapePrior:
+        """The same prior without its meshes (as a format-2 prior reads): the calibration
+        reads off-grid scans this way too, for such priors' ``cloud`` evidence."""
+        return ShapePrior(self.config, self.points, self.masks, self.fields, self.sets,
+                          self.views, self.seat, self.camera)  # fmt: skip
+
+    def yaw_deg(self, hyp: Hypothesis) -> float:
+        """``hyp``'s yaw [deg]: its sub-yaw plus its table steps."""
+        return self.config.sub_yaws_deg[hyp.index % self.n_sub] + self.step_deg * hyp.steps
+
+    @functools.cached_property
+    def sight(self) -> PriorSight | None:
+        """What a hypothesis shows from any pose (``PriorSight``); None without meshes."""
+        if self.meshes is None:
+            return None
+        return PriorSight(self.meshes, self.points, CameraModel.load(self.camera))
+
     def _shown(self, hypotheses: Sequence[Hypothesis], taken: Sequence[int]) -> np.ndarray:
         """(K, S / 8) packed: the samples of each hypothesis that the ``taken`` views see (only
         those rows of its turned masks, ``_turned_masks``)."""
+        if not len(taken):
+            return np.zeros((len(hypotheses), self.masks.shape[-1]), dtype=np.uint8)
         index = np.array([hyp.index for hyp in hypotheses])
         steps = np.array([hyp.steps for hyp in hypotheses])
         pose, turn = np.divmod(np.asarray(taken), self.n_turns)
@@ -437,6 +489,14 @@ class ShapePrior:
         than ``tolerance_m`` from every candidate matches none: it was taken off the grid, and
         nothing is assumed seen by it.
         """
+        return [m for m in self._matches(cell, centre, T_object_scans, tolerance_m)
+                if m is not None]  # fmt: skip
+
+    def _matches(
+        self, cell: Cell, centre: np.ndarray, T_object_scans: Sequence[np.ndarray],
+        tolerance_m: float = 0.08,
+    ) -> list[int | None]:  # fmt: skip
+        """Per scan, the candidate it was taken from or None (``nearest_views``)."""
         if not len(T_object_scans):
             return []
         # a candidate's camera sits at a fixed offset from the look-at centre (on the table's
@@ -447,12 +507,11 @@ class ShapePrior:
             offsets = np.array([T_object_camera(cell, v, zero)[:3, 3] for v in self.views])
             self._camera_offsets = (key, offsets)
         cameras = self._camera_offsets[1] + np.asarray(centre, dtype=np.float64)
-        taken = []
+        matched: list[int | None] = []
         for T in T_object_scans:
             distance = np.linalg.norm(cameras - np.asarray(T)[:3, 3], axis=1)
-            if distance.min() <= tolerance_m:
-                taken.append(int(np.argmin(distance)))
-        return taken
+            matched.append(int(np.argmin(distance)) if distance.min() <= tolerance_m else None)
+        return matched
 
     def ranking(self, points_object: np.ndarray, taken: Sequence[int]) -> np.ndarray:
         """Candidate indices, best expected gain first (ties: the grid's order)."""
