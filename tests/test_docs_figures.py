@@ -19,9 +19,18 @@ def _summary(name: str) -> dict[tuple[str, str], dict]:
     return {(r["condition"], r["agent"]): r for r in data["summary"]}
 
 
-def _stop_table() -> list[list[str]]:
+PPO_SECTION = "### Beside a PPO policy: what an off-grid scan showed, ray cast"
+# (section the table follows or None: the first, data files clean and artefacts, agent row)
+STOP_TABLES = {
+    "shape_prior": (None, ("stop-clean", "stop-art"), "shape_prior [estimate]"),
+    "ppo": (PPO_SECTION, ("stop-ppo-clean", "stop-ppo-art"), "ppo_dense_3t1r [estimate]"),
+}
+
+
+def _stop_table(section: str | None = None) -> list[list[str]]:
     text = RESULTS.read_text()
-    start = text.index("| condition | oracle scans | own-stop scans |")
+    start = text.index("| condition | oracle scans | own-stop scans |",
+                       text.index(section) if section else 0)  # fmt: skip
     rows = []
     for line in text[start:].splitlines()[2:]:
         if not line.startswith("|"):
@@ -35,11 +44,16 @@ def _pair(cell: str) -> tuple[float, float]:
     return clean, art
 
 
-@pytest.mark.parametrize("row", _stop_table(), ids=lambda r: r[0])
-def test_the_stop_table_quotes_the_suite_summaries(row):
-    clean, art = _summary("stop-clean"), _summary("stop-art")
+_ROWS = [(name, row) for name, (section, _, _) in STOP_TABLES.items()
+         for row in _stop_table(section)]  # fmt: skip
+
+
+@pytest.mark.parametrize("table,row", _ROWS, ids=lambda r: r if isinstance(r, str) else r[0])
+def test_the_stop_tables_quote_the_suite_summaries(table, row):
+    _, (clean_name, art_name), agent = STOP_TABLES[table]
+    clean, art = _summary(clean_name), _summary(art_name)
     condition = "**all**" if row[0].startswith("all") else row[0]
-    key = (condition, "shape_prior [estimate]")
+    key = (condition, agent)
     for column, field in ((2, "scans"), (3, "premature_pct"), (4, "estimate_error_pct"),
                           (5, "interval_pct")):  # fmt: skip
         got = _pair(row[column])
@@ -50,8 +64,9 @@ def test_the_stop_table_quotes_the_suite_summaries(row):
     assert oracle == pytest.approx(want), (row[0], "oracle_scans")
 
 
-def test_the_table_has_every_condition_and_the_total():
-    names = [r[0] for r in _stop_table()]
+@pytest.mark.parametrize("table", list(STOP_TABLES))
+def test_each_stop_table_has_every_condition_and_the_total(table):
+    names = [r[0] for r in _stop_table(STOP_TABLES[table][0])]
     assert len(names) == 10 and names[-1].startswith("all")
 
 

@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 from agents.common.assets import asset_path
-
 from agents.env import make_env
 from agents.env.actions import View
 from agents.env.observation import p_object_centre

@@ -8,42 +8,20 @@ import json
 import numpy as np
 import pytest
 
-from agents.cell import Cell
-from agents.env.actions import T_object_camera, View, ViewRanges
+from agents.env.actions import T_object_camera, View
 from agents.env.observation import p_object_centre
 from agents.env.placement import Placement
 from agents.inspection.calibration import Calibration
 from agents.inspection.coverage import CoverageEstimator
-from agents.planning.shape_prior import Hypothesis, PriorConfig, ShapePrior
-from agents.planning.shape_prior.build import library_parts
+from agents.planning.shape_prior import Hypothesis, ShapePrior
 from agents.policies.errors import PolicyError
-from agents.scanner import CameraModel, acquire
+from agents.scanner import acquire
 from agents.scanner.coverage import Coverage
 from agents.scanner.raycast import RayScene
 
-CONFIG = PriorConfig(n_samples=256)
-
-
-@pytest.fixture(scope="module")
-def station():
-    camera = CameraModel.load()
-    return Cell.default(), camera, ViewRanges(r_m=(camera.min_distance_m, camera.max_distance_m))
-
-
-@pytest.fixture(scope="module")
-def meshes(motor_dir):
-    return dict(library_parts([motor_dir], 2))
-
-
-@pytest.fixture(scope="module")
-def prior(meshes, station):
-    return ShapePrior.build(list(meshes.items()), *station, CONFIG)
-
 
 @pytest.mark.parametrize("index,steps", [(1, 2), (4, 7)], ids=["lying", "standing"])
-def test_on_the_candidates_the_sight_is_the_rendered_masks(
-    prior, meshes, station, index, steps
-):
+def test_on_the_candidates_the_sight_is_the_rendered_masks(prior, meshes, station, index, steps):
     cell, _, _ = station
     hyp = Hypothesis(index, steps, 0.0, 1.0)
     placed = prior.placed(hyp)
@@ -59,7 +37,7 @@ def test_on_the_candidates_the_sight_is_the_rendered_masks(
         shown = prior.sight.shown(group, prior.yaw_deg(hyp), T)
         np.testing.assert_array_equal(shown, rolled[v])
         seen += int(np.unpackbits(shown).sum())
-    assert seen > 100 and len(placed) == CONFIG.n_samples
+    assert seen > 100 and len(placed) == prior.config.n_samples
 
 
 def test_off_the_grid_the_sight_is_a_rendering_of_the_turned_part(prior, meshes, station):
@@ -67,7 +45,7 @@ def test_off_the_grid_the_sight_is_a_rendering_of_the_turned_part(prior, meshes,
     hyp = Hypothesis(2, 5, 0.0, 1.0)  # lying, sub-yaw 20 deg, 5 table steps further
     part_id, pose, _ = prior.sets[hyp.index]
     mesh = Placement(yaw_deg=prior.yaw_deg(hyp), pose=pose).apply(meshes[part_id])
-    coverage = Coverage(mesh, n_samples=CONFIG.n_samples, seed=0, camera=camera,
+    coverage = Coverage(mesh, n_samples=prior.config.n_samples, seed=0, camera=camera,
                         scene=RayScene(mesh))  # fmt: skip
     centre = p_object_centre(mesh.vertices)
     off = View(77.0, 41.0, 0.52, 17.0, 3.0, -2.0)  # between the candidates' rings and steps

@@ -6,43 +6,22 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from agents.cell import Cell
 from agents.env import make_env
-from agents.env.actions import T_base_camera, T_object_camera, ViewRanges
+from agents.env.actions import T_base_camera, T_object_camera
 from agents.env.observation import p_object_centre
 from agents.env.placement import NOMINAL, Placement
 from agents.evaluation.planners import ServedPlanner
 from agents.planning.shape_prior import (
     Hypothesis,
-    PriorConfig,
     ShapePrior,
     ShapePriorPlanner,
 )
-from agents.planning.shape_prior.build import library_parts, main
+from agents.planning.shape_prior.build import main
 from agents.planning.shape_prior.fields import Occupancy
 from agents.policies.load import PolicyError
-from agents.scanner import CameraModel, acquire
+from agents.scanner import acquire
 from agents.scanner.coverage import Coverage
 from agents.scanner.raycast import RayScene
-
-CONFIG = PriorConfig(n_samples=256)
-
-
-@pytest.fixture(scope="module")
-def station():
-    camera = CameraModel.load()
-    return Cell.default(), camera, ViewRanges(r_m=(camera.min_distance_m, camera.max_distance_m))
-
-
-@pytest.fixture(scope="module")
-def meshes(motor_dir):
-    return dict(library_parts([motor_dir], 2))
-
-
-@pytest.fixture(scope="module")
-def prior(meshes, station):
-    """Two training parts of the session's motors, lying and standing, 256 samples."""
-    return ShapePrior.build(list(meshes.items()), *station, CONFIG)
 
 
 def test_a_part_turned_by_table_steps_shows_each_view_what_its_rolled_masks_say(
@@ -52,7 +31,7 @@ def test_a_part_turned_by_table_steps_shows_each_view_what_its_rolled_masks_say(
     part_id, pose, sub = prior.sets[1]  # lying, turned 10 deg
     assert (pose, sub) == ("side", 10.0)
     mesh = Placement(yaw_deg=sub + 2 * 30.0).apply(meshes[part_id])
-    coverage = Coverage(mesh, n_samples=CONFIG.n_samples, seed=0, camera=camera,
+    coverage = Coverage(mesh, n_samples=prior.config.n_samples, seed=0, camera=camera,
                         scene=RayScene(mesh))  # fmt: skip
     centre = p_object_centre(mesh.vertices)
     rolled = np.unpackbits(prior._turned_masks(Hypothesis(1, 2, 0.0, 1.0)), axis=1)
@@ -60,7 +39,7 @@ def test_a_part_turned_by_table_steps_shows_each_view_what_its_rolled_masks_say(
     some = rng.choice(len(prior.views), 40, replace=False)
     rendered = [coverage.visible_mask(T_object_camera(cell, prior.views[v], centre)) for v in some]
     assert np.asarray(rendered).any(axis=1).sum() > 10  # views that see something
-    np.testing.assert_array_equal(rolled[some, : CONFIG.n_samples], np.asarray(rendered))
+    np.testing.assert_array_equal(rolled[some, : prior.config.n_samples], np.asarray(rendered))
 
 
 @pytest.mark.parametrize("placement", [Placement(yaw_deg=100.0), Placement(yaw_deg=250.0,

@@ -378,10 +378,11 @@ class ShapePrior:
         if off and self.sight is None:
             return None
         shown = self._shown(hypotheses, [m for m in matched if m is not None])
-        for k, hyp in enumerate(hypotheses):
-            group, yaw = hyp.index // self.n_sub, self.yaw_deg(hyp)
-            for T in off:
-                shown[k] |= self.sight.shown(group, yaw, T)
+        if off:
+            asked = [(hyp.index // self.n_sub, self.yaw_deg(hyp), T)
+                     for hyp in hypotheses for T in off]  # fmt: skip
+            cast = np.stack(self.sight.shown_many(asked)).reshape(len(hypotheses), len(off), -1)
+            shown |= np.bitwise_or.reduce(cast, axis=1)
         return shown, len(off)
 
     def without_sight(self) -> ShapePrior:

@@ -12,8 +12,10 @@ mesh sees from Rz(-Y) T. On the candidates the result is the rendered mask
 
 from __future__ import annotations
 
+import math
 import threading
 from collections import OrderedDict
+from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -22,7 +24,7 @@ import trimesh
 from agents.common.frames import rot_z
 from agents.scanner import CameraModel
 from agents.scanner.raycast import RayScene
-from agents.scanner.visibility import visible
+from agents.scanner.visibility import visible_from_each
 
 __all__ = ["PriorMeshes", "PriorSight"]
 
@@ -73,9 +75,12 @@ class PriorMeshes(NamedTuple):
 class PriorSight:
     """Which samples of a hypothesis a scan from any camera pose shows (packed as the masks).
 
-    Scenes are built per group at first need (~10 ms each); answers are kept for the last
-    ``keep`` (group, yaw, pose) triples, since a session's estimate asks for the same scans after
-    every scan. Thread-safe: the service estimates on several threads with one prior.
+    All groups' meshes lie in one ray scene, each moved ``SPACING_M`` from the next (farther
+    than a camera's segment to any sample reaches: no group occludes another), so every
+    hypothesis a scan shows is cast in one pass (``visibility.visible_from_each``). Answers are
+    kept for the last ``keep`` (group, yaw, pose) triples, since a session's estimate asks for
+    the same scans after every scan. Thread-safe: the service estimates on several threads with
+    one prior.
 
     Args:
         meshes: the prior's meshes and normals.
@@ -84,32 +89,55 @@ class PriorSight:
         keep: answers kept.
     """
 
+    SPACING_M = 4.0  # > the working distance (1.1 m) + a part's reach twice over
+
     def __init__(
         self, meshes: PriorMeshes, points: np.ndarray, camera: CameraModel, keep: int = 4096
     ) -> None:
         self.meshes, self.points, self.camera, self.keep = meshes, points, camera, keep
-        self._scenes: dict[int, RayScene] = {}
+        n = len(meshes.sizes)
+        side = max(1, math.ceil(math.sqrt(n)))
+        self._offsets = np.array([(self.SPACING_M * (g % side), self.SPACING_M * (g // side), 0.0)
+                                  for g in range(n)])  # fmt: skip
+        self._scene: RayScene | None = None
         self._answers: OrderedDict[bytes, np.ndarray] = OrderedDict()
         self._lock = threading.Lock()
 
     def shown(self, group: int, yaw_deg: float, T_object_camera: np.ndarray) -> np.ndarray:
         """(S / 8,) packed: the samples of group ``group`` turned by ``yaw_deg`` that one
         acquisition from ``T_object_camera`` (4x4, object frame [m]) measures."""
-        T = np.asarray(T_object_camera, dtype=np.float64)
-        key = np.array([group, yaw_deg]).tobytes() + T.tobytes()
+        return self.shown_many([(group, yaw_deg, T_object_camera)])[0]
+
+    def shown_many(self, asked: Sequence[tuple[int, float, np.ndarray]]) -> list[np.ndarray]:
+        """``shown`` of each (group, yaw [deg], camera pose), the ones not kept cast at once."""
+        keys = [np.array([g, y]).tobytes() + np.asarray(T, dtype=np.float64).tobytes()
+                for g, y, T in asked]  # fmt: skip
         with self._lock:
-            found = self._answers.get(key)
-            if found is not None:
+            found = {key: self._answers.get(key) for key in keys}
+            todo = {key: a for key, a in zip(keys, asked, strict=True) if found[key] is None}
+            if todo:
+                for key, mask in zip(todo, self._cast(list(todo.values())), strict=True):
+                    found[key] = mask
+                    self._answers[key] = mask
+                while len(self._answers) > self.keep:
+                    self._answers.popitem(last=False)
+            for key in keys:
                 self._answers.move_to_end(key)
-                return found
-            scene = self._scenes.get(group)
-            if scene is None:
-                scene = self._scenes[group] = RayScene(self.meshes.mesh(group))
-            unturned = rot_z(-yaw_deg) @ T
-            seen = visible(scene, self.camera, unturned, self.points[group].astype(np.float64),
-                           self.meshes.normals[group].astype(np.float64))  # fmt: skip
-            found = np.packbits(seen)
-            self._answers[key] = found
-            if len(self._answers) > self.keep:
-                self._answers.popitem(last=False)
-        return found
+        return [found[key] for key in keys]
+
+    def _cast(self, asked: list[tuple[int, float, np.ndarray]]) -> list[np.ndarray]:
+        if self._scene is None:
+            moved = [self.meshes.mesh(g) for g in range(len(self._offsets))]
+            for mesh, offset in zip(moved, self._offsets, strict=True):
+                mesh.vertices = mesh.vertices + offset
+            self._scene = RayScene(trimesh.util.concatenate(moved))
+        groups = np.array([g for g, _, _ in asked])
+        poses = []
+        for g, yaw, T in asked:
+            unturned = rot_z(-yaw) @ np.asarray(T, dtype=np.float64)
+            unturned[:3, 3] += self._offsets[g]
+            poses.append(unturned)
+        points = self.points[groups].astype(np.float64) + self._offsets[groups][:, None]
+        seen = visible_from_each(self._scene, self.camera, np.stack(poses), points,
+                                 self.meshes.normals[groups].astype(np.float64))  # fmt: skip
+        return list(np.packbits(seen, axis=1))
