@@ -54,3 +54,29 @@ def test_a_stateless_answer_carries_the_estimate_of_the_cloud_it_was_sent(live):
     assert empty.coverage_estimate.scans == 0 and not empty.done
     assert after.coverage_estimate.scans == 1 and 10.0 < after.coverage_estimate.value_pct < 70.0
     assert after.done_reason is None
+
+
+def test_a_session_a_ppo_policy_decides_gets_its_off_grid_scans_ray_cast(live):
+    """The policy's continuous views are off the prior's candidates: what each scan showed of
+    the hypotheses is ray cast (``rays`` evidence), so the estimate follows the truth and its
+    stop can fire (with the cloud alone it never did)."""
+    station = SimulatedStation.generated(4, CameraModel.load().replace(binning=8))
+    with VppClient(live.url) as client:
+        session = client.start_session(policy="ppo_dense_3t1r", part_id="ppo-estimate")
+        answers = []
+        for _ in range(10):
+            answer = client.add_scan(session.session_id, station.newest_scan_camera,
+                                     station.q.tolist(), station.turntable_deg)  # fmt: skip
+            answers.append((answer, station.psi))
+            if answer.done:
+                break
+            station.scan(answer.joint_target, answer.turntable_deg)
+        client.end_session(session.session_id)
+    assert answers[0][0].policy == "ppo_dense_3t1r"
+    for answer, truth in answers[1:]:
+        e = answer.coverage_estimate
+        assert e.evidence == "rays" and e.unexplained_pct is not None and e.known_shape
+        assert abs(e.value_pct - truth) < 6.0 and e.low_pct <= truth + 2.0
+    last, true_pct = answers[-1]
+    if last.done_reason == "estimate":
+        assert true_pct >= 90.0, "a premature stop"
