@@ -175,6 +175,7 @@ class Cell:
     def set_body(self, body: ObjectBody | None) -> None:
         """Clamp an already built object body (None empties the clamp); jaws follow its width."""
         self.object_body = body
+        self._last_line: tuple[bytes, bool] | None = None  # _line_free's, of this body
         self._collision = build_collision(
             self._kin, self.config, self._robot, body, self._motion_bound
         )
@@ -225,6 +226,8 @@ class Cell:
         return not self._checker.collides(q, self._angle_rad)
 
     def _path_free_at_angle(self, q_path: np.ndarray) -> bool:
+        if len(q_path) == 2:  # the straight line, perhaps just checked by move_goal
+            return self._line_free(q_path[0], q_path[1], self._angle_rad)
         return self._checker.path_is_free(
             q_path, self._angle_rad, self.config.planner.check_slack_m
         )
@@ -310,6 +313,52 @@ class Cell:
             if not self._checker.collides(q, angle):
                 return ReachResult(True, np.array(q), "", len(sols), n)
         return ReachResult(False, None, "collision", len(sols), len(near))
+
+    def move_goal(
+        self, T_base_camera: np.ndarray, turntable_deg: float, q_current: np.ndarray,
+        q_nearest: np.ndarray,
+    ) -> np.ndarray:  # fmt: skip
+        """The configuration a move to this pose should end in: ``q_nearest`` (``reach``'s
+        solution) when the straight joint line to it is free, else the nearest other
+        collision-free IK solution whose straight line is, else ``q_nearest`` (``plan`` then
+        searches).
+
+        Why: where the nearest solution's line sweeps through the part or the table, another
+        branch is usually a straight move away. On 140 decisions of the default planner all 7
+        that went to RRTConnect had one (the 2nd or 3rd nearest of 8): 1.8 s of motion instead
+        of the search's 4.7-8.2 s detour and its 40-100 ms of planning (docs/results.md,
+        "Speed"). The camera pose is the same, so is the scan.
+
+        Args:
+            T_base_camera: 4x4 wanted optical-frame pose [m].
+            turntable_deg: table angle during the motion [deg].
+            q_current: (6,) current configuration [rad].
+            q_nearest: (6,) ``reach(T_base_camera, turntable_deg, q_current).q``.
+        """
+        q_ref = _as_q(q_current, "q_current")
+        q_nearest = _as_q(q_nearest, "q_nearest")
+        angle = math.radians(turntable_deg)
+        if self._line_free(q_ref, q_nearest, angle):
+            return q_nearest
+        sols = ik_rows(_as_pose(T_base_camera, "T_base_camera") @ self._T_camera_flange)
+        for q in nearest_first(sols, q_ref, *self._walls.piece(q_ref)):
+            q = np.asarray(q, dtype=np.float64)
+            if np.array_equal(q, q_nearest) or self._checker.collides(q, angle):
+                continue
+            if self._walls.crossed(q_ref, q) is None and self._line_free(q_ref, q, angle):
+                return q
+        return q_nearest
+
+    def _line_free(self, q_start: np.ndarray, q_goal: np.ndarray, angle_rad: float) -> bool:
+        """The dense check of the straight joint line (as ``plan`` tries it first), kept for
+        the next call with the same line: ``plan`` checks the line ``move_goal`` chose again."""
+        line = np.stack([q_start, q_goal])
+        key = line.tobytes() + np.float64(angle_rad).tobytes()
+        if self._last_line is not None and self._last_line[0] == key:
+            return self._last_line[1]
+        free = self._checker.path_is_free(line, angle_rad, self.config.planner.check_slack_m)
+        self._last_line = (key, free)
+        return free
 
     # -- planning -------------------------------------------------------------------------
 

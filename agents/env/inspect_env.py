@@ -283,14 +283,17 @@ class InspectEnv(gym.Env):
         if not self.cell.is_valid(self.q, view.turntable_deg):
             return _Move(False, "table_turn_blocked")
         length, duration = 0.0, 0.0
+        q_goal = reach.q
         if self.config.plan_paths:
-            plan = self.cell.plan(self.q, reach.q, view.turntable_deg)
+            q_goal = self.cell.move_goal(self.T_base_camera(view), view.turntable_deg, self.q,
+                                         reach.q)  # fmt: skip
+            plan = self.cell.plan(self.q, q_goal, view.turntable_deg)
             if not plan.ok:
                 return _Move(False, f"no_path: {plan.reason}")
             length, duration = float(plan.length_rad), float(plan.duration_s)
         else:
             length = float(np.abs(np.asarray(reach.q) - self.q).sum())
-        self.q = np.asarray(reach.q, dtype=np.float64)
+        self.q = np.asarray(q_goal, dtype=np.float64)
         self.turntable_deg = float(view.turntable_deg)
         self.path_length_rad += length
         self.path_duration_s += duration

@@ -246,7 +246,8 @@ def decide(
             reason = str(reach.reason)
             continue
         with clock("plan"):
-            plan = cell.plan(q_current, reach.q, view.turntable_deg)
+            q_goal = cell.move_goal(T_base_camera, view.turntable_deg, q_current, reach.q)
+            plan = cell.plan(q_current, q_goal, view.turntable_deg)
         plans += 1
         if plan.ok:
             return Decision(
