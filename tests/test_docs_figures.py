@@ -104,3 +104,27 @@ def test_the_condition_table_has_every_tag():
     from agents.evaluation.condition_metrics import TAGS
 
     assert [r[0] for r in _condition_rows()] == list(TAGS)
+
+
+def _motion_rows() -> list[list[str]]:
+    text = RESULTS.read_text()
+    start = text.index("| condition | shape prior scans | cycle s | set cover scans |")
+    rows = []
+    for line in text[start:].splitlines()[2:]:
+        if not line.startswith("|"):
+            break
+        rows.append([c.strip().strip("*") for c in line.split("|")[1:-1]])
+    return rows
+
+
+@pytest.mark.parametrize("row", _motion_rows(), ids=lambda r: r[0])
+def test_the_cycle_time_table_quotes_the_suite(row):
+    suite = _summary("suite-motion")
+    condition = "**all**" if row[0].startswith("all") else row[0]
+    for k, agent in enumerate(("shape_prior", "setcover", "ppo_dense_3t1r")):
+        r = suite[(condition, agent)]
+        scans = r["scans"].split(" ")[0]
+        if r["success_pct"] != "100":
+            scans += f" ({r['success_pct']} %)"
+        assert row[1 + 2 * k] == scans, (row[0], agent)
+        assert row[2 + 2 * k] == r["cycle_s"].split(" ")[0], (row[0], agent)
