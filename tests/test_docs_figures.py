@@ -128,3 +128,23 @@ def test_the_cycle_time_table_quotes_the_suite(row):
             scans += f" ({r['success_pct']} %)"
         assert row[1 + 2 * k] == scans, (row[0], agent)
         assert row[2 + 2 * k] == r["cycle_s"].split(" ")[0], (row[0], agent)
+
+
+def _confidence_rows() -> list[list[str]]:
+    text = RESULTS.read_text()
+    start = text.index("| confidence | own-stop scans | premature % | premature on |")
+    rows = []
+    for line in text[start:].splitlines()[2:]:
+        if not line.startswith("|"):
+            break
+        rows.append([c.strip() for c in line.split("|")[1:-1]])
+    return rows
+
+
+@pytest.mark.parametrize("row", _confidence_rows(), ids=lambda r: r[0])
+def test_the_confidence_table_quotes_the_suites(row):
+    confidence = row[0].split(" ")[0]
+    name, agent = (("stop-clean", "shape_prior [estimate]") if "default" in row[0] else
+                   ("stop-confidence", f"shape_prior [estimate@{confidence}]"))  # fmt: skip
+    r = _summary(name)[("**all**", agent)]
+    assert row[1] == r["scans"].split(" ")[0] and row[2] == r["premature_pct"], row

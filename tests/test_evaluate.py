@@ -50,6 +50,9 @@ def test_vpp_eval_with_a_condition_report_scores_it_against_the_manifests(motor_
         (["--agent", "oracle"], "--agent"),
         (["--agent", "random", "--episodes", "0"], "--episodes"),
         (["--agent", "random", "--motors", "/nonexistent"], "--motors"),
+        (["--agent", "random", "--stop", "estimate@0.3"], "--stop estimate@0.3"),
+        (["--agent", "random", "--stop", "fixed@0.9"], "--stop fixed@0.9"),
+        (["--agent", "random", "--stop", "estimate@x"], "--stop estimate@x"),
     ],
 )
 def test_vpp_eval_rejects_bad_arguments_with_exit_code_2(argv, message, capsys):
@@ -176,3 +179,20 @@ def test_the_suite_runs_the_default_planner_and_every_shipped_policy_when_none_i
     agents = default_agents()
     assert DEFAULT_POLICY in agents and set(BASELINES) <= set(agents)
     assert {str(p) for p in POLICY_DIR.glob("*.zip")} <= set(agents)
+
+
+def test_a_stop_at_another_confidence_scales_the_bound_and_names_its_rows():
+    from agents.evaluation.planners import default_estimator, make_planner
+    from agents.evaluation.stopping import StoppingPlanner, parse_stop
+    from agents.inspection.coverage import EstimateFeatures
+
+    assert parse_stop("estimate@0.95") == ("estimate", 0.95) and parse_stop("fixed") == (
+        "fixed", None)  # fmt: skip
+    estimator = default_estimator()
+    bold = StoppingPlanner(make_planner("random"), "estimate@0.9", estimator)
+    usual = StoppingPlanner(make_planner("random"), "estimate", estimator)
+    assert bold.name == "random [estimate@0.9]" and bold.stop == "estimate"
+    assert bold.estimator.stop.confidence == 0.9 and usual.estimator.stop.confidence == 0.98
+    features = EstimateFeatures(raw_pct=80.0, spread_pct=2.0, fit_mm=5.0, scans=5)
+    estimate, low_bold = (p.estimator.from_features(features) for p in (usual, bold))
+    assert low_bold.stop_low_pct > estimate.stop_low_pct  # a bolder bound: closer to the value

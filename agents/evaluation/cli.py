@@ -35,7 +35,7 @@ from agents.evaluation.condition_metrics import condition_table
 from agents.evaluation.episode import evaluate, summarise
 from agents.evaluation.planners import agent_names, make_planner
 from agents.evaluation.plots import plot_calibration, plot_coverage, plot_scans_needed
-from agents.evaluation.stopping import STOPS
+from agents.evaluation.stopping import STOPS, parse_stop
 from agents.planning.registry import LOADERS
 from motorgen.export import atomic_write
 from motorgen.ray_cluster import RayUnavailableError, ray_requested
@@ -86,7 +86,8 @@ def _parser() -> argparse.ArgumentParser:
         default=None,
         help="what ends an episode: oracle (the true coverage reaches the goal: the "
         "default, no estimate recorded), estimate (the coverage estimate's stop rule, "
-        "as the service's done), fixed or change (model-free baselines); with --suite "
+        "as the service's done; estimate@0.95: at confidence 0.95 instead of 0.98), fixed "
+        "or change (model-free baselines); with --suite "
         "a comma-separated list, each agent once per stop (agents.evaluation.stopping)",
     )
     p.add_argument("--artefacts", default="none", choices=["none", "realistic"],
@@ -134,10 +135,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error(f"--episodes {args.episodes} must be >= 1")
     _check_agents(parser, args.agent or [])
     stops = args.stop.split(",") if args.stop else []
-    bad = [stop for stop in stops if stop not in STOPS]
+    bad = [stop for stop in stops if not _is_stop(stop)]
     if bad or (len(stops) > 1 and not args.suite):
-        parser.error(f"--stop {args.stop}: one of {list(STOPS)} (a comma-separated list only "
-                     "with --suite)")  # fmt: skip
+        parser.error(f"--stop {args.stop}: one of {list(STOPS)} or estimate@C with C in (0.5, 1) "
+                     "(a comma-separated list only with --suite)")  # fmt: skip
     check_output_dir(parser, "--out", args.out)
     if args.suite:
         return _main_suite(parser, args, argv)
@@ -219,6 +220,15 @@ def _main_suite(
     command = "vpp-eval " + command_args(argv)
     print(write_suite(result, args.out, command, CycleTimeModel.load()))
     return 0
+
+
+def _is_stop(name: str) -> bool:
+    """Whether ``name`` names a stop (``parse_stop``)."""
+    try:
+        parse_stop(name)
+    except ValueError:
+        return False
+    return True
 
 
 if __name__ == "__main__":

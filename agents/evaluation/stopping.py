@@ -5,7 +5,9 @@ what every evaluation did before a cell could know when it is done. The other st
 environment's ``end_at_goal=False`` and end the episode themselves (the wrapped planner's ``act``
 returns None):
 
-- ``estimate``: the coverage estimate's stop rule (``agents.inspection``), the service's ``done``,
+- ``estimate``: the coverage estimate's stop rule (``agents.inspection``), the service's ``done``;
+  ``estimate@C`` at another confidence C (the service's ``VPP_STOP_CONFIDENCE``, default 0.98),
+  so that the scans a bolder or a more careful stop costs can be measured,
 - ``fixed``: a fixed scan count, the smallest that reached the goal on >= 98 % of the training
   episodes (``fixed_n`` of the calibration record),
 - ``change``: stop when the last scan added fewer than X % new occupied voxels to the cloud, X
@@ -17,19 +19,40 @@ say how good the estimate was.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from agents.baselines import Planner
-from agents.inspection import CoverageEstimator
+from agents.inspection import CoverageEstimator, StopConfig
 
 if TYPE_CHECKING:
     from agents.env import InspectEnv
 
-__all__ = ["STOPS", "StoppingPlanner"]
+__all__ = ["STOPS", "StoppingPlanner", "parse_stop"]
 
 STOPS = ("oracle", "estimate", "fixed", "change")
+
+
+def parse_stop(stop: str) -> tuple[str, float | None]:
+    """(kind, confidence) of a stop's name: one of ``STOPS``, or ``estimate@C`` with C the stop
+    rule's confidence (``StopConfig.confidence``, in (0.5, 1)).
+
+    Raises:
+        ValueError: another name, or a confidence that is no number in range.
+    """
+    kind, at, value = stop.partition("@")
+    if kind not in STOPS or (at and kind != "estimate"):
+        raise ValueError(f"stop {stop!r} must be one of {list(STOPS)} or estimate@C")
+    if not at:
+        return kind, None
+    try:
+        confidence = float(value)
+        StopConfig(confidence=confidence)
+    except ValueError as exc:
+        raise ValueError(f"stop {stop!r}: the confidence after @ must be in (0.5, 1)") from exc
+    return kind, confidence
 
 
 class StoppingPlanner:
@@ -37,14 +60,19 @@ class StoppingPlanner:
 
     Args:
         planner: the planner deciding the views.
-        stop: one of ``STOPS``.
+        stop: one of ``STOPS`` or ``estimate@C`` (``parse_stop``).
         estimator: the coverage estimator (its stop settings, its calibration's tuned baselines).
+
+    Raises:
+        ValueError: ``stop`` names no stop.
     """
 
     def __init__(self, planner: Planner, stop: str, estimator: CoverageEstimator) -> None:
-        if stop not in STOPS:
-            raise ValueError(f"stop {stop!r} must be one of {STOPS}")
-        self.planner, self.stop, self.estimator = planner, stop, estimator
+        kind, confidence = parse_stop(stop)
+        if confidence is not None:
+            stop_config = replace(estimator.stop, confidence=confidence)
+            estimator = CoverageEstimator(estimator.prior, estimator.calibration, stop_config)
+        self.planner, self.stop, self.estimator = planner, kind, estimator
         # one agent may run under several stops in one table
         self.name = planner.name if stop == "oracle" else f"{planner.name} [{stop}]"
         record = estimator.calibration.record

@@ -39,7 +39,7 @@ from agents.evaluation.planners import (
     stop_env_kwargs,
 )
 from agents.evaluation.plots import plot_calibration, plot_suite
-from agents.evaluation.stopping import STOPS, StoppingPlanner
+from agents.evaluation.stopping import StoppingPlanner, parse_stop
 from agents.planning.registry import DEFAULT_POLICY, planner_files, resolve_planner_file
 from motorgen.export import atomic_write
 
@@ -162,7 +162,7 @@ def run_suite(
         root: cache folder of the parts and the fixed plan (default under ``$MOTORVPP_CACHE``).
         env_kwargs: further environment arguments (goal, samples, ...).
         jobs: conditions run at once, each in its own process.
-        stops: how episodes end (``agents.evaluation.stopping.STOPS``), each agent once per
+        stops: how episodes end (``agents.evaluation.stopping.parse_stop``), each agent once per
             stop; none: the oracle, with no estimate recorded.
         condition_report: a condition report at each episode's end (``run_episode``).
     """
@@ -182,9 +182,11 @@ def run_suite(
         condition_motors(CONDITIONS[name].parts, parts, "heldout", root)
     if "fixed" in agents:  # planned before any condition runs: once, whatever the conditions
         result.fixed_plan = fixed_plan(train_episodes, root)
-    bad_stops = [s for s in stops if s not in STOPS]
-    if bad_stops:
-        raise SuiteError(f"stop(s) {bad_stops}: use {list(STOPS)}")
+    for stop in stops:
+        try:
+            parse_stop(stop)
+        except ValueError as exc:
+            raise SuiteError(str(exc)) from None
     todo = [_Job(name, tuple(agents), result.fixed_plan, parts, seed, time_limit_s, root,
                  dict(env_kwargs or {}), tuple(stops), condition_report)
             for name in conditions]  # fmt: skip
