@@ -27,16 +27,20 @@ STOP_TABLES = {
 }
 
 
-def _stop_table(section: str | None = None) -> list[list[str]]:
+def _table_rows(header: str, after: str | None = None, strip: str = "*") -> list[list[str]]:
+    """The cells of the rows of the table under ``header`` (the first after ``after``)."""
     text = RESULTS.read_text()
-    start = text.index("| condition | oracle scans | own-stop scans |",
-                       text.index(section) if section else 0)  # fmt: skip
+    start = text.index(header, text.index(after) if after else 0)
     rows = []
     for line in text[start:].splitlines()[2:]:
         if not line.startswith("|"):
             break
-        rows.append([c.strip().strip("*") for c in re.split(r"(?<!\\)\|", line)[1:-1]])
+        rows.append([c.strip().strip(strip) for c in re.split(r"(?<!\\)\|", line)[1:-1]])
     return rows
+
+
+def _stop_table(section: str | None = None) -> list[list[str]]:
+    return _table_rows("| condition | oracle scans | own-stop scans |", section)
 
 
 def _pair(cell: str) -> tuple[float, float]:
@@ -71,14 +75,8 @@ def test_each_stop_table_has_every_condition_and_the_total(table):
 
 
 def _condition_rows() -> list[list[str]]:
-    text = RESULTS.read_text()
-    start = text.index("| tag | parts (clean \\| artefacts) | precision % | recall % |")
-    rows = []
-    for line in text[start:].splitlines()[2:]:
-        if not line.startswith("|"):
-            break
-        rows.append([c.strip().strip("*`") for c in re.split(r"(?<!\\)\|", line)[1:-1]])
-    return rows
+    return _table_rows("| tag | parts (clean \\| artefacts) | precision % | recall % |",
+                       strip="*`")  # fmt: skip
 
 
 def _scores(name: str) -> dict:
@@ -107,14 +105,7 @@ def test_the_condition_table_has_every_tag():
 
 
 def _motion_rows() -> list[list[str]]:
-    text = RESULTS.read_text()
-    start = text.index("| condition | shape prior scans | cycle s | set cover scans |")
-    rows = []
-    for line in text[start:].splitlines()[2:]:
-        if not line.startswith("|"):
-            break
-        rows.append([c.strip().strip("*") for c in line.split("|")[1:-1]])
-    return rows
+    return _table_rows("| condition | shape prior scans | cycle s | set cover scans |")
 
 
 @pytest.mark.parametrize("row", _motion_rows(), ids=lambda r: r[0])
@@ -131,14 +122,7 @@ def test_the_cycle_time_table_quotes_the_suite(row):
 
 
 def _confidence_rows() -> list[list[str]]:
-    text = RESULTS.read_text()
-    start = text.index("| confidence | own-stop scans | premature % | premature on |")
-    rows = []
-    for line in text[start:].splitlines()[2:]:
-        if not line.startswith("|"):
-            break
-        rows.append([c.strip() for c in line.split("|")[1:-1]])
-    return rows
+    return _table_rows("| confidence | own-stop scans | premature % | premature on |", strip="")
 
 
 @pytest.mark.parametrize("row", _confidence_rows(), ids=lambda r: r[0])

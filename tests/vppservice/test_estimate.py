@@ -8,20 +8,27 @@ from vppservice.client import VppClient
 from vppservice.demo import SimulatedStation
 
 
+def _inspect(client: VppClient, station: SimulatedStation, **session) -> tuple[list, list]:
+    """A session run to its ``done`` (at most 10 scans): (answer, true coverage) per scan, and
+    the session's history."""
+    started = client.start_session(**session)
+    answers = []
+    for _ in range(10):
+        answer = client.add_scan(started.session_id, station.newest_scan_camera,
+                                 station.q.tolist(), station.turntable_deg)  # fmt: skip
+        answers.append((answer, station.psi))
+        if answer.done:
+            break
+        station.scan(answer.joint_target, answer.turntable_deg)
+    history = client.session(started.session_id).history
+    client.end_session(started.session_id)
+    return answers, history
+
+
 def test_a_session_reports_its_estimate_each_scan_and_says_done_at_the_goal(live):
     station = SimulatedStation.generated(4, CameraModel.load().replace(binning=8))
     with VppClient(live.url) as client:
-        session = client.start_session(part_id="estimate-test")
-        answers = []
-        for _ in range(10):
-            answer = client.add_scan(session.session_id, station.newest_scan_camera,
-                                     station.q.tolist(), station.turntable_deg)  # fmt: skip
-            answers.append((answer, station.psi))
-            if answer.done:
-                break
-            station.scan(answer.joint_target, answer.turntable_deg)
-        history = client.session(session.session_id).history
-        client.end_session(session.session_id)
+        answers, history = _inspect(client, station, part_id="estimate-test")
     first, _ = answers[0]
     assert first.coverage_estimate.value_pct == 0.0 and not first.done  # no scan yet
     last, true_pct = answers[-1]
@@ -62,16 +69,7 @@ def test_a_session_a_ppo_policy_decides_gets_its_off_grid_scans_ray_cast(live):
     stop can fire (with the cloud alone it never did)."""
     station = SimulatedStation.generated(4, CameraModel.load().replace(binning=8))
     with VppClient(live.url) as client:
-        session = client.start_session(policy="ppo_dense_3t1r", part_id="ppo-estimate")
-        answers = []
-        for _ in range(10):
-            answer = client.add_scan(session.session_id, station.newest_scan_camera,
-                                     station.q.tolist(), station.turntable_deg)  # fmt: skip
-            answers.append((answer, station.psi))
-            if answer.done:
-                break
-            station.scan(answer.joint_target, answer.turntable_deg)
-        client.end_session(session.session_id)
+        answers, _ = _inspect(client, station, policy="ppo_dense_3t1r", part_id="ppo-estimate")
     assert answers[0][0].policy == "ppo_dense_3t1r"
     for answer, truth in answers[1:]:
         e = answer.coverage_estimate
