@@ -99,3 +99,25 @@ def test_a_prior_whose_meshes_do_not_fit_its_groups_is_refused(prior, tmp_path):
     np.savez(tmp_path / "p.npz", **arrays)
     with pytest.raises(PolicyError, match="meshes"):
         ShapePrior.load(tmp_path / "p.npz")
+
+
+def test_an_off_grid_scan_counts_as_seen_in_the_planners_gains(prior, meshes, station):
+    """A scan from near a candidate, too far from it to match (the next view taken by hand or
+    by another planner): what it showed of each hypothesis is cast, so that candidate's
+    expected gain falls below what the cloud alone leaves it, and it is not proposed again."""
+    cell, camera, _ = station
+    part_id = prior.sets[0][0]
+    mesh = Placement(yaw_deg=40.0).apply(meshes[part_id])
+    centre = p_object_centre(mesh.vertices)
+    first = int(np.argmax(prior._uniform))
+    T_first = T_object_camera(cell, prior.views[first], centre)
+    cloud = acquire(mesh, T_first, camera).points
+    best = int(prior.ranking(cloud, [first])[0])
+    near = prior.views[best]._replace(r_m=prior.views[best].r_m + 0.12)
+    T_near = T_object_camera(cell, near, centre)
+    assert prior.nearest_views(cell, centre, [T_near]) == []  # off the grid
+    cloud = np.concatenate([cloud, acquire(mesh, T_near, camera).points])
+    cloud_only = prior.expected_gain(cloud, [first])
+    cast = prior.expected_gain(cloud, [first], [T_near])
+    assert cast[best] < cloud_only[best] and np.all(cast <= cloud_only + 1e-9)
+    assert int(prior.ranking(cloud, [first], [T_near])[0]) != best

@@ -24,9 +24,10 @@ class ShapePriorPlanner:
     that explain the cloud (``NextViewPlanner``).
 
     The views already scanned count as seen: the candidates nearest to the scans' camera poses
-    (``ShapePrior.nearest_views``), so a stateless request, a session and an evaluation episode
-    rank alike. The best ``max_candidates`` are proposed as absolute-turn actions; the caller takes
-    the first the cell can take.
+    (``ShapePrior.nearest_views``), and what a scan off the candidates showed (ray cast on the
+    hypotheses' meshes: a manual or another planner's scan), so a stateless request, a session
+    and an evaluation episode rank alike. The best ``max_candidates`` are proposed as
+    absolute-turn actions; the caller takes the first the cell can take.
 
     Args:
         prior: the rendered library.
@@ -58,8 +59,10 @@ class ShapePriorPlanner:
     def propose(
         self, cell: Cell, state: PlanningState, mapper: ActionMapper, ranges: ViewRanges
     ) -> np.ndarray:
-        taken = self.prior.nearest_views(cell, state.centre, state.T_object_scans)
-        ranked = self.prior.ranking(state.points_object, taken)[: self.max_candidates]
+        matched = self.prior.matched_views(cell, state.centre, state.T_object_scans)
+        taken = [m for m in matched if m is not None]
+        off_grid = [T for T, m in zip(state.T_object_scans, matched, strict=True) if m is None]
+        ranked = self.prior.ranking(state.points_object, taken, off_grid)[: self.max_candidates]
         key = (mapper.name, ranges)
         if key not in self._actions:
             self._actions[key] = np.stack([mapper.to_action(v, ranges) for v in self.prior.views])

@@ -280,7 +280,12 @@ class ShapePrior:
         total[~inside] = 255.0
         return total * np.float32(self.config.fit_clip_m / 255.0)
 
-    def expected_gain(self, points_object: np.ndarray, taken: Sequence[int]) -> np.ndarray:
+    def expected_gain(
+        self,
+        points_object: np.ndarray,
+        taken: Sequence[int],
+        off_grid: Sequence[np.ndarray] = (),
+    ) -> np.ndarray:
         """Expected new samples per candidate view (weighted over the likely hypotheses).
 
         The views taken are needed, not only the cloud: a sample the best hypotheses have and
@@ -290,6 +295,9 @@ class ShapePrior:
         Args:
             points_object: (M, 3) observed points in the object frame [m] (M may be 0).
             taken: indices (into ``views``) of the views scanned so far.
+            off_grid: 4x4 camera poses (object frame) of scans taken off the candidates: what
+                they showed of each hypothesis is ray cast (``sight``; a prior without meshes
+                counts only what the cloud explains of them).
 
         Returns:
             (V,) expected gains, in samples.
@@ -297,10 +305,14 @@ class ShapePrior:
         cloud = np.asarray(points_object, dtype=np.float64).reshape(-1, 3)
         if not len(cloud):  # nothing seen yet (or scans that saw nothing: not their views again)
             return self._expected(self._everyone, None, taken) if taken else self._uniform.copy()
-        return self._expected(self.hypotheses(cloud), cloud, taken)
+        return self._expected(self.hypotheses(cloud), cloud, taken, off_grid)
 
     def _expected(
-        self, hypotheses: Sequence[Hypothesis], cloud: np.ndarray | None, taken: Sequence[int]
+        self,
+        hypotheses: Sequence[Hypothesis],
+        cloud: np.ndarray | None,
+        taken: Sequence[int],
+        off_grid: Sequence[np.ndarray] = (),
     ) -> np.ndarray:
         # every hypothesis at once: its masks and samples as it lies (k steps further turned)
         masks = np.stack([self._turned_masks(hyp) for hyp in hypotheses])  # (K, V, S / 8)
@@ -309,9 +321,18 @@ class ShapePrior:
             seen = self._cloud_seen(hypotheses, cloud, self.config.seen_reach).copy()
         if len(taken):
             seen |= np.bitwise_or.reduce(masks[:, list(taken)], axis=1)
+        if len(off_grid) and self.sight is not None:
+            seen |= self._cast(hypotheses, off_grid)
         new = masks & ~seen[:, None, :]
         words = new.view(np.uint64) if new.shape[-1] % 8 == 0 else new  # fewer, wider counts
         return np.array([hyp.weight for hyp in hypotheses]) @ np.bitwise_count(words).sum(axis=-1)
+
+    def _cast(self, hypotheses: Sequence[Hypothesis], poses: Sequence[np.ndarray]) -> np.ndarray:
+        """(K, S / 8) packed: what scans from ``poses`` showed of each hypothesis (``sight``)."""
+        asked = [(hyp.index // self.n_sub, self.yaw_deg(hyp), T)
+                 for hyp in hypotheses for T in poses]  # fmt: skip
+        cast = np.stack(self.sight.shown_many(asked)).reshape(len(hypotheses), len(poses), -1)
+        return np.bitwise_or.reduce(cast, axis=1)
 
     def seen_fractions(
         self,
@@ -373,16 +394,13 @@ class ShapePrior:
         masks; one off the grid is ray cast on the hypothesis' mesh from its own pose
         (``sight``). None when a scan is off the grid and the prior has no meshes (format 2):
         what it showed is not known."""
-        matched = self._matches(cell, centre, T_object_scans)
+        matched = self.matched_views(cell, centre, T_object_scans)
         off = [T for T, m in zip(T_object_scans, matched, strict=True) if m is None]
         if off and self.sight is None:
             return None
         shown = self._shown(hypotheses, [m for m in matched if m is not None])
         if off:
-            asked = [(hyp.index // self.n_sub, self.yaw_deg(hyp), T)
-                     for hyp in hypotheses for T in off]  # fmt: skip
-            cast = np.stack(self.sight.shown_many(asked)).reshape(len(hypotheses), len(off), -1)
-            shown |= np.bitwise_or.reduce(cast, axis=1)
+            shown |= self._cast(hypotheses, off)
         return shown, len(off)
 
     def without_sight(self) -> ShapePrior:
@@ -490,14 +508,15 @@ class ShapePrior:
         than ``tolerance_m`` from every candidate matches none: it was taken off the grid, and
         nothing is assumed seen by it.
         """
-        return [m for m in self._matches(cell, centre, T_object_scans, tolerance_m)
+        return [m for m in self.matched_views(cell, centre, T_object_scans, tolerance_m)
                 if m is not None]  # fmt: skip
 
-    def _matches(
+    def matched_views(
         self, cell: Cell, centre: np.ndarray, T_object_scans: Sequence[np.ndarray],
         tolerance_m: float = 0.08,
     ) -> list[int | None]:  # fmt: skip
-        """Per scan, the candidate it was taken from or None (``nearest_views``)."""
+        """Per scan, the candidate it was taken from, or None for a scan off the grid
+        (``nearest_views``)."""
         if not len(T_object_scans):
             return []
         # a candidate's camera sits at a fixed offset from the look-at centre (on the table's
@@ -514,9 +533,14 @@ class ShapePrior:
             matched.append(int(np.argmin(distance)) if distance.min() <= tolerance_m else None)
         return matched
 
-    def ranking(self, points_object: np.ndarray, taken: Sequence[int]) -> np.ndarray:
+    def ranking(
+        self,
+        points_object: np.ndarray,
+        taken: Sequence[int],
+        off_grid: Sequence[np.ndarray] = (),
+    ) -> np.ndarray:
         """Candidate indices, best expected gain first (ties: the grid's order)."""
-        return np.argsort(-self.expected_gain(points_object, taken), kind="stable")
+        return np.argsort(-self.expected_gain(points_object, taken, off_grid), kind="stable")
 
 
 def _digest(cloud: np.ndarray) -> bytes:
