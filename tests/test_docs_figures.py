@@ -104,21 +104,26 @@ def test_the_condition_table_has_every_tag():
     assert [r[0] for r in _condition_rows()] == list(TAGS)
 
 
-def _motion_rows() -> list[list[str]]:
-    return _table_rows("| condition | shape prior scans | cycle s | set cover scans |")
+def _planner_rows() -> list[list[str]]:
+    return _table_rows("| condition | default (shape prior) | before the move ends | set cover")
 
 
-@pytest.mark.parametrize("row", _motion_rows(), ids=lambda r: r[0])
-def test_the_cycle_time_table_quotes_the_suite(row):
-    suite = _summary("suite-motion")
+def _cell(r: dict) -> str:
+    scans = r["scans"].split(" ")[0]
+    if r["success_pct"] != "100":
+        scans += f" ({r['success_pct']} %)"
+    return f"{scans} / {r['cycle_s'].split(' ')[0]}"
+
+
+@pytest.mark.parametrize("row", _planner_rows(), ids=lambda r: r[0])
+def test_the_planner_table_quotes_the_suites(row):
+    suite, before = _summary("suite-all"), _summary("stop-clean")
     condition = "**all**" if row[0].startswith("all") else row[0]
-    for k, agent in enumerate(("shape_prior", "setcover", "ppo_dense_3t1r")):
-        r = suite[(condition, agent)]
-        scans = r["scans"].split(" ")[0]
-        if r["success_pct"] != "100":
-            scans += f" ({r['success_pct']} %)"
-        assert row[1 + 2 * k] == scans, (row[0], agent)
-        assert row[2 + 2 * k] == r["cycle_s"].split(" ")[0], (row[0], agent)
+    assert row[1] == _cell(suite[(condition, "shape_prior")])
+    assert row[2] == _cell(before[(condition, "shape_prior")])
+    for cell, agent in zip(row[3:], ("setcover", "optimal", "fixed", "ppo_dense_3t1r"),
+                           strict=True):  # fmt: skip
+        assert cell == _cell(suite[(condition, agent)]), (row[0], agent)
 
 
 def _confidence_rows() -> list[list[str]]:
