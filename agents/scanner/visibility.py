@@ -86,8 +86,9 @@ def visible_from_each(
     T = np.asarray(T_object_cameras, dtype=float)
     p_object = np.asarray(p_object, dtype=float)
     k, n = p_object.shape[:2]
-    p_cam_o = T[:, :3, 3]
-    p_proj_o = np.einsum("kij,j->ki", T[:, :3, :3], camera.p_camera_projector) + p_cam_o
+    origins = [camera_and_projector_origins(pose, camera) for pose in T]
+    p_cam_o = np.stack([cam for cam, _ in origins])
+    p_proj_o = np.stack([proj for _, proj in origins])
     rel = p_object - p_cam_o[:, None]
     R = T[:, None, :3, :3]  # (K, 1, 3, 3): three multiply-adds beat einsum's loop 5-fold here
     p_camera = sum(rel[..., i : i + 1] * R[..., i, :] for i in range(3))

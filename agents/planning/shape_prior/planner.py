@@ -59,9 +59,7 @@ class ShapePriorPlanner:
     def propose(
         self, cell: Cell, state: PlanningState, mapper: ActionMapper, ranges: ViewRanges
     ) -> np.ndarray:
-        matched = self.prior.matched_views(cell, state.centre, state.T_object_scans)
-        taken = [m for m in matched if m is not None]
-        off_grid = [T for T, m in zip(state.T_object_scans, matched, strict=True) if m is None]
+        taken, off_grid = self.prior.split_scans(cell, state.centre, state.T_object_scans)
         ranked = self.prior.ranking(state.points_object, taken, off_grid)[: self.max_candidates]
         key = (mapper.name, ranges)
         if key not in self._actions:

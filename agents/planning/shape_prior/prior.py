@@ -394,11 +394,10 @@ class ShapePrior:
         masks; one off the grid is ray cast on the hypothesis' mesh from its own pose
         (``sight``). None when a scan is off the grid and the prior has no meshes (format 2):
         what it showed is not known."""
-        matched = self.matched_views(cell, centre, T_object_scans)
-        off = [T for T, m in zip(T_object_scans, matched, strict=True) if m is None]
+        taken, off = self.split_scans(cell, centre, T_object_scans)
         if off and self.sight is None:
             return None
-        shown = self._shown(hypotheses, [m for m in matched if m is not None])
+        shown = self._shown(hypotheses, taken)
         if off:
             shown |= self._cast(hypotheses, off)
         return shown, len(off)
@@ -508,17 +507,17 @@ class ShapePrior:
         than ``tolerance_m`` from every candidate matches none: it was taken off the grid, and
         nothing is assumed seen by it.
         """
-        return [m for m in self.matched_views(cell, centre, T_object_scans, tolerance_m)
-                if m is not None]  # fmt: skip
+        return self.split_scans(cell, centre, T_object_scans, tolerance_m)[0]
 
-    def matched_views(
+    def split_scans(
         self, cell: Cell, centre: np.ndarray, T_object_scans: Sequence[np.ndarray],
         tolerance_m: float = 0.08,
-    ) -> list[int | None]:  # fmt: skip
-        """Per scan, the candidate it was taken from, or None for a scan off the grid
-        (``nearest_views``)."""
+    ) -> tuple[list[int], list[np.ndarray]]:  # fmt: skip
+        """The scans as the candidates they were taken from (``nearest_views``) and the poses
+        of those taken off the grid (what they showed is ray cast: ``scans_shown``,
+        ``expected_gain``)."""
         if not len(T_object_scans):
-            return []
+            return [], []
         # a candidate's camera sits at a fixed offset from the look-at centre (on the table's
         # axis): the offsets are computed once per station
         key = (np.asarray(cell.T_base_turntable).tobytes(), self.seat.tobytes())
@@ -527,11 +526,14 @@ class ShapePrior:
             offsets = np.array([T_object_camera(cell, v, zero)[:3, 3] for v in self.views])
             self._camera_offsets = (key, offsets)
         cameras = self._camera_offsets[1] + np.asarray(centre, dtype=np.float64)
-        matched: list[int | None] = []
+        taken, off = [], []
         for T in T_object_scans:
             distance = np.linalg.norm(cameras - np.asarray(T)[:3, 3], axis=1)
-            matched.append(int(np.argmin(distance)) if distance.min() <= tolerance_m else None)
-        return matched
+            if distance.min() <= tolerance_m:
+                taken.append(int(np.argmin(distance)))
+            else:
+                off.append(T)
+        return taken, off
 
     def ranking(
         self,
