@@ -216,7 +216,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     goal = estimator.stop.goal_pct
     # the model-free stops are tuned for the planner they are compared with: the default
     default = samples["agent"] == DEFAULT_POLICY
-    tuned = {k: v[default] for k, v in samples.items()} if default.any() else samples
+    # each scan once: a second reading of an off-grid scan would read as a scan adding nothing
+    chosen = samples["primary"] & (default if default.any() else True)
+    tuned = {k: v[chosen] for k, v in samples.items()}
     record = {
         "command": f"vpp-calibrate-estimate {command_args(argv)}",
         "scans": int(samples["primary"].sum()),

@@ -333,3 +333,37 @@ def test_a_part_of_another_product_is_not_taken_for_a_motor(estimator, motor_dir
     assert pump.low_pct <= pump_truth <= pump.high_pct, (pump, pump_truth)
     assert motor.low_pct - 2.0 <= motor_truth <= motor.high_pct + 2.0, (motor, motor_truth)
     assert not estimator.done(pump).done
+
+
+def test_the_model_free_stops_are_tuned_on_each_scan_once(tmp_path):
+    """Samples without the default planner (tuned on all agents) whose off-grid scans are read
+    twice: the second reading (``primary`` False) must not pass for a scan that added nothing."""
+    from agents.evaluation.estimate_calibration import main, merge_samples, tune_change_pct
+
+    rng = np.random.default_rng(4)
+    rows = {k: [] for k in ("raw", "spread", "fit_mm", "truth", "episode", "group", "scan",
+                            "evidence", "voxels", "agent", "primary")}  # fmt: skip
+    for e in range(60):
+        truth = np.minimum(99.0, np.cumsum(rng.uniform(8, 25, 10)))
+        voxels = np.cumsum(rng.integers(200, 2000, 10))
+        for k in range(10):
+            for evidence, primary in (("rays", True), ("cloud", False)):
+                value = truth[k] + rng.normal(0.0, 2.0)
+                for key, v in (("raw", value), ("spread", 1.0), ("fit_mm", 5.0),
+                               ("truth", truth[k]), ("episode", e), ("group", e % 3),
+                               ("scan", k + 1), ("evidence", evidence), ("voxels", voxels[k]),
+                               ("agent", "ppo_dense_3t1r"), ("primary", primary)):  # fmt: skip
+                    rows[key].append(v)
+        for k in range(10):  # a few views rows, so that every evidence has a fit
+            for key, v in (("raw", truth[k]), ("spread", 1.0), ("fit_mm", 5.0),
+                           ("truth", truth[k]), ("episode", 100 + e), ("group", e % 3),
+                           ("scan", k + 1), ("evidence", "views"), ("voxels", voxels[k]),
+                           ("agent", "heuristic"), ("primary", True)):  # fmt: skip
+                rows[key].append(v)
+    np.savez(tmp_path / "s.npz", **{k: np.asarray(v) for k, v in rows.items()})
+    assert main(["--from-samples", str(tmp_path / "s.npz"), "--out", str(tmp_path / "c.json")]) == 0
+    record = Calibration.load(tmp_path / "c.json").record
+    samples = merge_samples([tmp_path / "s.npz"])
+    once = {k: v[samples["primary"]] for k, v in samples.items()}
+    assert record["change_pct"] == tune_change_pct(once, 90.0) > 0.0
+    assert record["scans"] == int(samples["primary"].sum())
