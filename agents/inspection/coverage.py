@@ -172,10 +172,10 @@ class CoverageEstimator:
         hypotheses = self.prior.hypotheses(cloud)
         seen = None
         if cell is not None and len(T_object_scans) >= scans:
+            # a calibration fitted before off-grid scans were ray cast reads them from the cloud
+            rays = "rays" in self.calibration.fits
             seen = self.prior.scans_shown(hypotheses, cell, p_object_centre(cloud),
-                                          T_object_scans)  # fmt: skip
-        if seen is not None and seen[1] and "rays" not in self.calibration.fits:
-            seen = None  # a calibration fitted before off-grid scans were ray cast
+                                          T_object_scans, rays)  # fmt: skip
         unexplained = float("nan")
         if seen is not None:  # what each scan showed of each hypothesis is known
             shown, cast = seen

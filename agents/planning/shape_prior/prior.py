@@ -388,14 +388,15 @@ class ShapePrior:
         cell: Cell,
         centre: np.ndarray,
         T_object_scans: Sequence[np.ndarray],
+        cast: bool = True,
     ) -> tuple[np.ndarray, int] | None:
         """(K, S / 8) packed: the samples of each hypothesis that the scans show, and how many
         scans were ray cast. A scan from a candidate (``nearest_views``) reads its rendered
         masks; one off the grid is ray cast on the hypothesis' mesh from its own pose
-        (``sight``). None when a scan is off the grid and the prior has no meshes (format 2):
-        what it showed is not known."""
+        (``sight``). None when a scan is off the grid and the prior has no meshes (format 2)
+        or ``cast`` is False: what it showed is not known."""
         taken, off = self.split_scans(cell, centre, T_object_scans)
-        if off and self.sight is None:
+        if off and (self.sight is None or not cast):
             return None
         shown = self._shown(hypotheses, taken)
         if off:
